@@ -16,7 +16,7 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 figures: $(STAMP)
-	MPLBACKEND=Agg $(PY) -m usvlos.figures --out figures
+	MPLBACKEND=Agg $(PY) -m usvlos.paper.figures --out figures
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 import usvlos as ul
-from usvlos import comparison as cmp
+from usvlos.paper import comparison as cmp
 from usvlos.simulate import METRIC_COLUMNS
 
 # a scenario so short that an evaluation costs nothing: for objectives that read the law only

@@ -2,7 +2,7 @@
 
 import pytest
 
-from usvlos import figures
+from usvlos.paper import figures
 
 
 def test_export_twice_gives_identical_bytes_and_strips_metadata(tmp_path):

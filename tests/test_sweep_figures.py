@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 import usvlos as ul
-from usvlos import sweep_figures as sf
+from usvlos.paper import sweep_figures as sf
 from usvlos.simulate import METRIC_COLUMNS
 
 UTURN = ul.paths.Waypoints([(0, 0), (60, 0), (60, 20), (0, 20)], turn_radius=10.0)

@@ -60,7 +60,7 @@ def animate(results, out, fps=10, speedup=10.0, length=None):
     import matplotlib.pyplot as plt
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 
-    from usvlos import figures, plotting
+    from usvlos import plotting
 
     if not isinstance(results, dict):
         results = {getattr(results.law, "name", "run"): results}
@@ -82,8 +82,8 @@ def animate(results, out, fps=10, speedup=10.0, length=None):
     hull = length or getattr(first.scenario.vessel, "length", 2.0)
     t_end = max(d["t"].iloc[-1] for d in runs.values())
     frames = np.arange(0.0, t_end + 1e-9, speedup / fps)
-    with figures.style():
-        fig, (ax, ay) = plt.subplots(1, 2, figsize=(figures.DOUBLE, 3.2),
+    with plotting.style():
+        fig, (ax, ay) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.2),
                                      gridspec_kw=dict(width_ratios=(1.2, 1)))
         plotting.plot_path(first.scenario.path, ax=ax)
         ax.set_aspect("equal", adjustable="box")     # fixed limits below: keep them

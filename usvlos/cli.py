@@ -105,7 +105,7 @@ def _load(args):
     from usvlos.scenario_files import load_scenario
     if getattr(args, "mission", None):
         from usvlos import missions
-        from usvlos.simulate import Scenario
+        from usvlos.scenario import Scenario
         from usvlos.vessels import Otter
         mission = missions.load(args.mission)
         path = mission.path(turn_radius=args.turn_radius)
@@ -166,9 +166,9 @@ def _plot_runs(results, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from usvlos import figures, plotting
-    with figures.style():
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(figures.DOUBLE, 3.0))
+    from usvlos import plotting
+    with plotting.style():
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.0))
         first = True
         for name, res in results.items():
             plotting.plot_trajectory(res, ax=a1, path=first, label=name)
@@ -178,7 +178,7 @@ def _plot_runs(results, out):
         a2.legend()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    figures.export(fig, out.stem, out.parent, formats=(out.suffix.lstrip(".") or "png",))
+    plotting.export(fig, out.stem, out.parent, formats=(out.suffix.lstrip(".") or "png",))
     plt.close(fig)
 
 
@@ -241,7 +241,7 @@ def _cmd_animate(args):
 
 
 def _cmd_figures(args):
-    from usvlos import figures
+    from usvlos.paper import figures
     files = figures.export_all(args.out, args.names)
     print(f"wrote {len(files)} files to {args.out}")
     return 0

@@ -95,7 +95,7 @@ Lake; the error grows like r^2 tan(lat0) / (2 N)); with a spherical Earth
 in ``tests/test_missions.py``.  So a flat-earth conversion is not good to 1 cm over 2 km;
 this module does not use it.
 
-Example files (``EXAMPLE_DIR``, the repository's ``data/missions``)
+Example files (``EXAMPLE_DIR``, shipped with the package in ``usvlos/data/missions``)
 --------------------------------------------------------------------
 ``lake.waypoints`` and ``lake.plan`` hold the same hand-made survey near the middle of
 Dianshan Lake (the largest lake near Shanghai, 31.12 N 120.971 E): home, a
@@ -151,8 +151,8 @@ _B = WGS84_A * (1.0 - WGS84_F)             # semi-minor axis (m)
 #: File extensions and the format each one means.
 FORMATS = {".waypoints": "waypoints", ".plan": "plan", ".csv": "csv", ".gpx": "gpx"}
 
-#: The repository's example missions (``data/missions``; present in a source checkout).
-EXAMPLE_DIR = Path(__file__).resolve().parents[1] / "data" / "missions"
+#: The example missions shipped with the package (``usvlos/data/missions``).
+EXAMPLE_DIR = Path(__file__).resolve().parent / "data" / "missions"
 
 #: Names of common MAVLink MAV_CMD ids (used in ``Skipped.name`` and messages).
 MAV_CMD = {

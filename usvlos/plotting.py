@@ -8,9 +8,17 @@ angles are shown in degrees (radians inside, degrees at the edges).
 
 from __future__ import annotations
 
+import contextlib
+from pathlib import Path
+
 import numpy as np
 
 __all__ = [
+    "STYLE",
+    "COLUMN",
+    "DOUBLE",
+    "style",
+    "export",
     "ned_axes",
     "plot_path",
     "plot_trajectory",
@@ -21,6 +29,55 @@ __all__ = [
     "plot_heading",
     "plot_lyapunov",
 ]
+
+#: the paper style file (one column 3.5 in wide, serif 8 pt, TrueType fonts)
+STYLE = str(Path(__file__).with_name("paper.mplstyle"))
+#: figure widths, in: one column and two columns
+COLUMN, DOUBLE = 3.5, 7.16
+
+
+@contextlib.contextmanager
+def style():
+    """Context in which figures take the paper style (:data:`STYLE`)."""
+    import matplotlib.pyplot as plt
+    with plt.style.context(STYLE):
+        yield
+
+
+def export(fig, name, out="figures", formats=("pdf", "png")):
+    """Write ``fig`` as ``out/name.pdf`` and ``out/name.png`` (300 dpi), byte-reproducibly.
+
+    The metadata that carries dates and versions is stripped, so that exporting twice gives
+    identical bytes. Returns the list of files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> d = tempfile.mkdtemp()
+    >>> with style():
+    ...     fig, ax = plt.subplots()
+    ...     _ = ax.plot([0, 1], [0, 1])
+    >>> a = [open(f, "rb").read() for f in export(fig, "x", d)]
+    >>> b = [open(f, "rb").read() for f in export(fig, "x", d)]
+    >>> a == b
+    True
+    >>> plt.close(fig)
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None},
+            "png": {"Software": None},
+            "svg": {"Date": None, "Creator": None}}
+    files = []
+    for fmt in formats:
+        if fmt not in meta:
+            raise ValueError(f"formats: {fmt!r} is not one of {sorted(meta)}")
+        f = out / f"{name}.{fmt}"
+        with style():                 # font embedding and hash salt are read at save time
+            fig.savefig(f, format=fmt, dpi=300, metadata=meta[fmt])
+        files.append(str(f))
+    return files
 
 
 def _axes(ax):

@@ -39,15 +39,19 @@ from __future__ import annotations
 
 import math
 import tomllib
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from usvlos import guidance, paths, vessels
 from usvlos.environment import Current, Disturbance, SensorNoise
-from usvlos.simulate import Scenario
+from usvlos.scenario import Scenario
 
-__all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario"]
+#: the scenario files shipped with the package
+PACKAGE_SCENARIOS = Path(str(resources.files("usvlos") / "data" / "scenarios"))
+
+__all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario", "PACKAGE_SCENARIOS"]
 
 _TOP = {"name", "description", "duration", "dt", "speed", "guidance_rate", "seed", "log_rate",
         "stop_at_end", "search_window", "vessel", "path", "current", "disturbance", "noise",
@@ -55,9 +59,9 @@ _TOP = {"name", "description", "duration", "dt", "speed", "guidance_rate", "seed
 
 
 def scenario_dirs():
-    """Where scenario names are looked up: ``./data/scenarios`` and the repository's."""
-    here = Path(__file__).resolve().parents[1] / "data" / "scenarios"
-    dirs = [Path.cwd() / "data" / "scenarios", here]
+    """Where scenario names are looked up: ``./data/scenarios`` (if present), then the
+    scenario files shipped with the package (``usvlos/data/scenarios``)."""
+    dirs = [Path.cwd() / "data" / "scenarios", PACKAGE_SCENARIOS]
     out = []
     for d in dirs:
         if d.is_dir() and d.resolve() not in [o.resolve() for o in out]:

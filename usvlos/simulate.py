@@ -15,23 +15,24 @@ with the result computed so far attached.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 import pandas as pd
 
 from usvlos import metrics as _metrics
-from usvlos._validate import as_batch, check_finite, check_positive
-from usvlos.control import (N_CONTROLLER_STATE, ControllerParams, _controller_step,
-                            default_controller)
+from usvlos._validate import as_batch
+from usvlos.control import N_CONTROLLER_STATE, _controller_step, default_controller
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.laws import GuidanceLaw
 from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES, SpeedLaw
 from usvlos.guidance.step import N_LAW_STATE, _law_step
 from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
+from usvlos.scenario import INITIAL_KEYS as _INITIAL_KEYS
+from usvlos.scenario import Scenario
 from usvlos.paths import _point_at, _project_global, _project_window
-from usvlos.vessels import (KIND_KINEMATIC, P_KIND, P_TPSI, P_YP, Kinematic, Vessel3DOF,
+from usvlos.vessels import (KIND_KINEMATIC, P_KIND, P_TPSI, P_YP, Vessel3DOF,
                             _f3dof, _fkinematic, _kinematic_outputs)
 
 __all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METRIC_COLUMNS"]
@@ -43,7 +44,6 @@ COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "
 _COL = {c: j for j, c in enumerate(COLUMNS)}
 #: the columns the metrics need (what a sweep logs)
 METRIC_COLUMNS = ("t", "s", "y_e", "tau_r", "n1_cmd", "n2_cmd")
-_INITIAL_KEYS = ("x", "y", "psi", "u", "v", "r", "n1", "n2", "s")
 # status columns
 _ST_END, _ST_FAIL, _ST_ROWS = 0, 1, 2
 
@@ -240,136 +240,6 @@ def _run_serial(vp, cp, seg, closed, plen, back, ahead, law, LP, smode, SP, X0, 
 
 # ----------------------------------------------------------------------------------------
 # The Python face
-
-@dataclass(frozen=True, eq=False)
-class Scenario:
-    """Everything held fixed while a law's parameters vary.
-
-    Parameters
-    ----------
-    vessel : Vessel3DOF or Kinematic
-    path : a path of :mod:`usvlos.paths`
-    duration, dt : float
-        Simulated time and integration step, s.
-    speed : float, array or SpeedLaw
-        Desired speed (constant, per run) or a speed law.
-    current : Current, optional
-    initial : dict, optional
-        Initial state entries among ``x, y, psi, u, v, r, n1, n2`` and ``s`` (the arc length
-        from which the projection starts following the path; default: the closest point).
-    guidance_rate : float
-        Rate of the guidance and control loop, Hz; ``1 / (guidance_rate dt)`` must be a whole
-        number of integration steps.
-    controller : ControllerParams, optional
-        Autopilot tuning; default: :func:`usvlos.control.default_controller` of the vessel.
-    disturbance : Disturbance, optional
-    noise : SensorNoise, optional
-    seed : int or array of int
-        Seed of the random elements. One integer gives every run of a batch the same
-        realisation (common random numbers: fair comparisons of parameters); an array gives
-        one seed per run.
-    log_rate : float, optional
-        Logging rate, Hz (default: the guidance rate). Must divide the step rate.
-    stop_at_end : bool
-        Stop a run when it reaches the end of an open path.
-    search_window : (float, float)
-        How far back and ahead (m of arc length) the projection may move per update.
-    """
-
-    vessel: object
-    path: object
-    duration: float = 300.0
-    dt: float = 0.05
-    speed: object = 1.5
-    current: Current | None = None
-    initial: dict = field(default_factory=dict)
-    guidance_rate: float = 10.0
-    controller: ControllerParams | None = None
-    disturbance: Disturbance | None = None
-    noise: SensorNoise | None = None
-    seed: object = 0
-    log_rate: float | None = None
-    stop_at_end: bool = True
-    search_window: tuple = (5.0, 5.0)
-
-    def __post_init__(self):
-        if not isinstance(self.vessel, (Vessel3DOF, Kinematic)):
-            raise ValueError(f"vessel={self.vessel!r} must be a Vessel3DOF (e.g. Otter()) or "
-                             "a Kinematic model")
-        if not hasattr(self.path, "segments"):
-            raise ValueError(f"path={self.path!r} must be a path of usvlos.paths")
-        check_positive("dt", self.dt)
-        check_positive("duration", self.duration)
-        check_positive("guidance_rate", self.guidance_rate)
-        if self.duration < self.dt:
-            raise ValueError(f"duration={self.duration!r} must be at least one step dt={self.dt!r}")
-        spg = 1.0 / (self.guidance_rate * self.dt)
-        if abs(spg - round(spg)) > 1e-9 * spg or round(spg) < 1:
-            raise ValueError(f"guidance_rate={self.guidance_rate!r} Hz is not a whole number of "
-                             f"steps dt={self.dt!r} s (1/(rate dt) = {spg:.6g}); choose dt that "
-                             "divides the guidance period")
-        if self.log_rate is not None:
-            check_positive("log_rate", self.log_rate)
-            le = 1.0 / (self.log_rate * self.dt)
-            if abs(le - round(le)) > 1e-9 * le or round(le) < 1:
-                raise ValueError(f"log_rate={self.log_rate!r} Hz is not a whole number of "
-                                 f"steps dt={self.dt!r} s")
-        for name, cls in (("current", Current), ("disturbance", Disturbance),
-                          ("noise", SensorNoise), ("controller", ControllerParams)):
-            v = getattr(self, name)
-            if v is not None and not isinstance(v, cls):
-                raise ValueError(f"{name}={v!r} must be a {cls.__name__} or None")
-        if not isinstance(self.speed, SpeedLaw):
-            check_positive("speed", self.speed)
-        unknown = set(self.initial) - set(_INITIAL_KEYS)
-        if unknown:
-            raise ValueError(f"initial has unknown entries {sorted(unknown)}; allowed: "
-                             f"{list(_INITIAL_KEYS)}")
-        for key, v in self.initial.items():
-            check_finite(f"initial[{key!r}]", v)
-        seeds = np.asarray(self.seed)
-        if seeds.ndim > 1 or not np.issubdtype(seeds.dtype, np.integer) or np.any(seeds < 0):
-            raise ValueError(f"seed={self.seed!r} must be a non-negative integer or a 1-D "
-                             "array of them")
-        back, ahead = self.search_window
-        check_positive("search_window", [back, ahead])
-
-    @property
-    def steps_per_update(self):
-        return int(round(1.0 / (self.guidance_rate * self.dt)))
-
-    @property
-    def log_every(self):
-        if self.log_rate is None:
-            return self.steps_per_update
-        return int(round(1.0 / (self.log_rate * self.dt)))
-
-    @property
-    def nsteps(self):
-        return int(round(self.duration / self.dt))
-
-    def replace(self, **changes):
-        """A copy with some fields changed."""
-        return replace(self, **changes)
-
-    def batch_size(self, law=None):
-        """The number of runs implied by the array entries (and the law's), or 1."""
-        sizes = {}
-        if law is not None and law.batch_size is not None:
-            sizes["law parameters"] = law.batch_size
-        for key, v in self.initial.items():
-            if np.ndim(v) == 1:
-                sizes[f"initial[{key!r}]"] = np.size(v)
-        if self.current is not None and self.current.batch_size is not None:
-            sizes["current"] = self.current.batch_size
-        if not isinstance(self.speed, SpeedLaw) and np.ndim(self.speed) == 1:
-            sizes["speed"] = np.size(self.speed)
-        if np.ndim(self.seed) == 1:
-            sizes["seed"] = np.size(self.seed)
-        if len(set(sizes.values())) > 1:
-            raise ValueError(f"batch entries have different lengths: {sizes}")
-        return next(iter(sizes.values()), 1)
-
 
 def simulate(vessel, path=None, law=None, *, columns=None, parallel=None, **options):
     """Simulate N runs of a vessel following a path with a guidance law.

@@ -201,6 +201,59 @@ class Vessel3DOF:
     def kind(self):
         return KIND_3DOF
 
+    @property
+    def max_speed(self):
+        """Top speed in calm water, m/s: both propellers at ``n_max`` against the linear surge
+        damping, ``2 f_max / D11`` (about 3.08 m/s for the Otter).
+
+        Examples
+        --------
+        >>> print(f"{Otter().max_speed:.2f} m/s")
+        3.08 m/s
+        """
+        return 2.0 * self.thrust_limits[1] / self.surge_damping
+
+    @property
+    def max_yaw_rate(self):
+        """Largest steady yaw rate, rad/s: the full differential moment
+        ``(a/2)(f_max - f_min)`` against the yaw damping and cross-flow drag, turning on the
+        spot (``u = v = 0``).
+
+        Examples
+        --------
+        >>> print(f"{Otter().max_yaw_rate:.3f} rad/s")
+        0.357 rad/s
+        """
+        from scipy.optimize import brentq
+
+        p = self.params()
+        f_min, f_max = self.thrust_limits
+        tau = self.propeller_offset * (f_max - f_min)
+
+        def balance(r):
+            return self.yaw_damping * (1.0 + self.yaw_quadratic * r) * r - _crossflow(p, 0.0, r)[1] - tau
+        hi = tau / self.yaw_damping + 1.0
+        return float(brentq(balance, 0.0, hi, xtol=1e-12))
+
+    @property
+    def max_dt(self):
+        """Largest integration step accepted for this model, s.
+
+        Twice the time constant of the fastest mode inside the vessel's envelope: the shaft
+        lag ``T_n`` and the yaw mode at the largest yaw rate,
+        ``1 / (M^-1_33 D33 (1 + 2 q r_max))``. Explicit RK4 is stable up to about 2.78 times
+        that time constant; the factor 2 keeps a margin for the nonlinear terms. 0.2 s for
+        the Otter, where the tests show RK4 converged.
+
+        Examples
+        --------
+        >>> print(f"{Otter().max_dt:.3f} s")
+        0.200 s
+        """
+        mi33 = np.linalg.inv(self.M)[2, 2]
+        t_yaw = 1.0 / (mi33 * self.yaw_damping * (1.0 + 2.0 * self.yaw_quadratic * self.max_yaw_rate))
+        return 2.0 * min(self.shaft_time_constant, t_yaw)
+
     def params(self):
         """The flat parameter vector read by the simulation kernels."""
         p = np.zeros(N_VESSEL_PARAMS)
@@ -318,6 +371,17 @@ class Kinematic:
     @property
     def kind(self):
         return KIND_KINEMATIC
+
+    @property
+    def max_speed(self):
+        """None: the kinematic model sails at any desired speed."""
+        return None
+
+    @property
+    def max_dt(self):
+        """Twice the heading time constant (RK4 margin, as for 3-DOF models); no limit with
+        perfect heading tracking."""
+        return math.inf if self.heading_time_constant is None else 2.0 * self.heading_time_constant
 
     def params(self):
         p = np.zeros(N_VESSEL_PARAMS)

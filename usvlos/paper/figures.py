@@ -1,70 +1,25 @@
 """Paper figures: one function per figure, shared by the notebooks and ``make figures``.
 
-Every figure is drawn with the paper style (``paper.mplstyle`` beside this module: one column
-3.5 in wide, serif 8 pt, TrueType fonts) and exported by :func:`export` as vector PDF and
-300 dpi PNG with the metadata that carries dates and versions stripped, so that exporting
-twice gives identical bytes.
+Every figure is drawn with the paper style (:func:`usvlos.plotting.style`) and exported by
+:func:`usvlos.plotting.export` as vector PDF and 300 dpi PNG, byte-reproducibly.
 
-Command line: ``python -m usvlos.figures --out figures [NAME ...]``.
+Command line: ``python -m usvlos.paper.figures --out figures [NAME ...]``.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
-from pathlib import Path
 
 import matplotlib
-
 import numpy as np
 
 import usvlos as ul
 from usvlos import plotting
+from usvlos.plotting import COLUMN, export, style
 
-__all__ = ["STYLE", "style", "export", "turning_circle", "vector_field_offset", "FIGURES",
-           "figure_functions", "export_all", "main"]
-
-STYLE = str(Path(__file__).with_name("paper.mplstyle"))
-COLUMN, DOUBLE = 3.5, 7.16          # figure widths, in
-
-
-@contextlib.contextmanager
-def style():
-    """Context in which figures take the paper style."""
-    import matplotlib.pyplot as plt
-    with plt.style.context(STYLE):
-        yield
-
-
-def export(fig, name, out="figures", formats=("pdf", "png")):
-    """Write ``fig`` as ``out/name.pdf`` and ``out/name.png`` (300 dpi), byte-reproducibly.
-
-    Returns the list of files written.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> d = tempfile.mkdtemp()
-    >>> a = [open(f, "rb").read() for f in export(vector_field_offset(), "x", d)]
-    >>> b = [open(f, "rb").read() for f in export(vector_field_offset(), "x", d)]
-    >>> a == b
-    True
-    """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {"pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None},
-            "png": {"Software": None},
-            "svg": {"Date": None, "Creator": None}}
-    files = []
-    for fmt in formats:
-        if fmt not in meta:
-            raise ValueError(f"formats: {fmt!r} is not one of {sorted(meta)}")
-        f = out / f"{name}.{fmt}"
-        with style():                 # font embedding and hash salt are read at save time
-            fig.savefig(f, format=fmt, dpi=300, metadata=meta[fmt])
-        files.append(str(f))
-    return files
+__all__ = ["turning_circle", "vector_field_offset", "FIGURES", "figure_functions", "export_all",
+           "main"]
 
 
 def turning_circle():
@@ -102,7 +57,7 @@ def vector_field_offset():
 def figure_functions():
     """Every paper figure: ``{name: function returning a Figure}`` (functions of the
     analysis modules are imported here, lazily, so that ``usvlos.figures`` stays light)."""
-    from usvlos import comparison, sweep_figures
+    from usvlos.paper import comparison, sweep_figures
     return {
         "turning_circle": turning_circle,
         "vector_field_offset": vector_field_offset,
@@ -142,7 +97,7 @@ def export_all(out="figures", names=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m usvlos.figures", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.figures", description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help=f"figures to make (default: all of {list(FIGURES)})")
     ap.add_argument("--out", default="figures", help="output folder (default: figures)")
     args = ap.parse_args(argv)

@@ -24,7 +24,7 @@ were not tuned on:
 
 The figure functions (:func:`tuning_figure`, :func:`paths_figure`, :func:`cross_track_figure`,
 :func:`monte_carlo_figure`, :func:`envelope_figure`) take these results and return a
-matplotlib Figure drawn in the paper style (:func:`usvlos.figures.style`).
+matplotlib Figure drawn in the paper style (:func:`usvlos.plotting.style`).
 """
 
 from __future__ import annotations
@@ -54,9 +54,9 @@ __all__ = [
 
 #: the laws compared, baselines first
 LAW_ORDER = ("los", "ilos", "alos", "tlos", "vfilos", "vfalos")
-#: the paper's three comparison paths (data/scenarios/*.toml)
+#: the paper's three comparison paths (usvlos/data/scenarios/*.toml)
 PAPER_PATHS = ("uturn", "lawnmower", "curve")
-#: colours: the paper's three laws as in :data:`usvlos.figures.LAW_COLORS`, baselines in blues
+#: colours: the paper's three laws, baselines in blues
 LAW_COLORS = {"los": "#a6cee3", "ilos": "#6baed6", "alos": "#2171b5",
               "tlos": "#1b9e77", "vfilos": "#d95f02", "vfalos": "#7570b3"}
 _BASELINES = ("los", "ilos", "alos")
@@ -646,7 +646,7 @@ def tuning_figure(tuned=None, ylim=(0.4, 1.0)):
     ylim : (float, float)
         Range of J shown (the first evaluations lie far above).
     """
-    from usvlos.figures import COLUMN, style
+    from usvlos.plotting import COLUMN, style
     plt = _plt()
     tuned = default_tuning() if tuned is None else tuned
     with style():
@@ -681,7 +681,7 @@ def paths_figure(results=None, table=None, laws=("tlos", "vfilos", "vfalos"), me
         The metrics of :func:`evaluate`; ``metric`` is shown in each title.
     """
     from usvlos import plotting
-    from usvlos.figures import DOUBLE, style
+    from usvlos.plotting import DOUBLE, style
     plt = _plt()
     if results is None:
         results, table = evaluate(_default_laws(), PAPER_PATHS)
@@ -707,7 +707,7 @@ def cross_track_figure(results=None, laws=LAW_ORDER, ylim=(-2.0, 2.0)):
     """Cross-track error against time of every law, one panel per path (the approach from
     5 m is clipped by ``ylim``); baselines dashed."""
     from usvlos import plotting
-    from usvlos.figures import DOUBLE, style
+    from usvlos.plotting import DOUBLE, style
     plt = _plt()
     if results is None:
         results, _ = evaluate(_default_laws(), PAPER_PATHS)
@@ -741,7 +741,7 @@ def monte_carlo_figure(mc=None, metrics=("rms_ye", "max_abs_ye", "effort_tau_r")
         From :func:`monte_carlo`; default: the lake scenario over :data:`DEFAULT_MC_SEEDS`
         seeds with the laws of :func:`default_tuning`.
     """
-    from usvlos.figures import DOUBLE, style
+    from usvlos.plotting import DOUBLE, style
     plt = _plt()
     if mc is None:
         from usvlos.scenario_files import load_scenario
@@ -772,7 +772,7 @@ def envelope_figure(envelopes=None, rmax=1.5):
         :func:`robustness_envelope`); default: the laws of :func:`default_tuning` on
         :func:`envelope_scenario` over the default grid.
     """
-    from usvlos.figures import COLUMN, style
+    from usvlos.plotting import COLUMN, style
     plt = _plt()
     envelopes = _default_envelopes() if envelopes is None else envelopes
     with style():

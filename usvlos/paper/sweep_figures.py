@@ -3,13 +3,13 @@
 The functions take a sweep table -- one row per run, the swept parameters and the metric
 columns of :data:`usvlos.metrics.METRICS`, as returned by :func:`usvlos.sweep.sweep` or
 :meth:`usvlos.simulate.Result.metrics` -- and return a matplotlib Figure drawn with the paper
-style (:func:`usvlos.figures.style`). Small helpers reshape a table into a grid
+style (:func:`usvlos.plotting.style`). Small helpers reshape a table into a grid
 (:func:`grid_of`), give the cell edges of a grid (:func:`cell_edges`) and the cells a
 vector-field law refuses on a path (:func:`vf_refused`: ``r_v = r - delta(1/r) <= 0`` on its
 tightest arc), so that a map can show the refused region instead of failing.
 
 The sweeps of notebook ``03_parameter_sweeps`` are also here as figures that compute (or read)
-their own data when called without arguments, for :data:`usvlos.figures.FIGURES`:
+their own data when called without arguments, for :data:`usvlos.paper.figures.FIGURES`:
 :func:`kr_maps`, :func:`delta_gamma_maps`, :func:`sweep_4d_lines` and :func:`bias_collapse`;
 :func:`grid_table` runs a grid as one batch and keeps the refused cells as NaN.
 
@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 # the module, not its names: usvlos.figures may import this module to register its figures
-from usvlos import figures as _figures
+from usvlos import plotting as _figures
 from usvlos.guidance.kernels import vf_offset
 
 __all__ = ["METRIC_LABELS", "PARAM_LABELS", "vf_refused", "grid_of", "cell_edges",
@@ -554,7 +554,7 @@ def metric_scatter(tables, x, metrics=("rms_ye", "max_abs_ye"), *, width=None,
 # ----------------------------------------------------------------------------------------
 # The sweeps of notebook 03 as paper figures (zero-argument calls recompute or read the data)
 
-#: the paper-style paths of ``data/scenarios`` that the sweeps run on
+#: the paper-style paths of ``usvlos/data/scenarios`` that the sweeps run on
 PAPER_PATHS = ("uturn", "lawnmower", "curve")
 #: start of the window of RMS, max |y_e| and effort (after the approach from the 5 m offset), s
 T_START = 30.0

@@ -204,12 +204,12 @@ class Vessel3DOF:
     @property
     def max_speed(self):
         """Top speed in calm water, m/s: both propellers at ``n_max`` against the linear surge
-        damping, ``2 f_max / D11`` (about 3.08 m/s for the Otter).
+        damping, ``2 f_max / D11`` (about 3.09 m/s for the Otter).
 
         Examples
         --------
         >>> print(f"{Otter().max_speed:.2f} m/s")
-        3.08 m/s
+        3.09 m/s
         """
         return 2.0 * self.thrust_limits[1] / self.surge_damping
 

@@ -59,7 +59,7 @@ def test_heading_error_is_wrapped(otter):
     c = design_autopilot(otter)
     cs = np.zeros(4)
     out = _controller_step(c.params(), otter.params(), cs, np.deg2rad(179), 1.5,
-                           np.deg2rad(-179), 0.0, 1.5, 0.1)
+                           np.deg2rad(-179), 0.0, 1.5, 0.0, 0.1)
     assert out[4] == pytest.approx(-c.k_psi * np.deg2rad(2), rel=1e-9)   # below r_acc dt
 
 
@@ -68,3 +68,45 @@ def test_heading_error_is_wrapped(otter):
 def test_design_rejects_bad_choices(otter, kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         design_autopilot(otter, **kw)
+
+
+def test_turn_feedforward_adds_the_path_turn_rate(otter):
+    """With the turn feed-forward the desired yaw rate is ``k_psi e + U kappa``; off, the
+    path's curvature does not enter the autopilot at all."""
+    from usvlos.control import _controller_step
+    off = design_autopilot(otter)
+    on = design_autopilot(otter, turn_feedforward=True)
+    assert (off.turn_ff, on.turn_ff) == (0.0, 1.0)
+    r_turn = 1.5 * 0.05                       # U kappa on a 20 m arc at 1.5 m/s
+    outs = [_controller_step(c.params(), otter.params(), np.zeros(4), 0.01, 1.5, 0.0, 0.0, 1.5,
+                             r_turn, 0.1) for c in (off, on)]
+    assert outs[0][4] == pytest.approx(off.k_psi * 0.01, rel=1e-12)
+    assert r_turn + off.k_psi * 0.01 < 0.1 * on.r_acc          # below the rate limit
+    assert outs[1][4] - outs[0][4] == pytest.approx(r_turn, rel=1e-9)
+    with pytest.raises(ValueError, match="turn_feedforward"):
+        design_autopilot(otter, turn_feedforward=1)
+
+
+def test_turn_feedforward_removes_the_heading_lag_on_an_arc(otter):
+    """On a circle the plain autopilot lags the desired heading by about r / k_psi; with the
+    turn feed-forward the steady heading error of LOS nearly vanishes, so LOS sails closer
+    to the arc."""
+    import usvlos as ul
+    path = ul.paths.Circle((0.0, 0.0), 20.0, clockwise=True)
+    errs = {}
+    for ff in (False, True):
+        res = ul.simulate(otter, path, ul.guidance.LOS(delta=5.0), duration=200.0, speed=1.5,
+                          initial=dict(x=20.0, psi=np.pi / 2),
+                          controller=design_autopilot(otter, turn_feedforward=ff))
+        d = res.run(0)
+        late = d["t"] >= 120.0
+        e = np.rad2deg(np.abs(ul.ssa(d["psi_d"][late] - d["psi"][late]))).mean()
+        errs[ff] = (e, np.abs(d["y_e"][late]).mean())
+    lag = np.rad2deg(1.5 / 20.0 / off_k_psi(otter))
+    assert errs[False][0] == pytest.approx(lag, rel=0.25)        # the r / k_psi lag
+    assert errs[True][0] < 0.2 * errs[False][0]
+    assert errs[True][1] < 0.5 * errs[False][1]
+
+
+def off_k_psi(otter):
+    return design_autopilot(otter).k_psi

@@ -132,3 +132,21 @@ def test_make_law_by_name():
     assert isinstance(g.make_law("VFALOS", delta=3.0), g.VFALOS)
     with pytest.raises(ValueError, match="'pid'"):
         g.make_law("pid")
+
+
+def test_tlos_kappa_arc_applies_lenes_rule_on_arcs_only():
+    """TLOS uses Delta_min where |kappa| > kappa_arc and the time-varying lookahead elsewhere:
+    on a gently curved stretch (kappa below the threshold) the heading equals the plain
+    time-varying-lookahead LOS; on a tight arc it is LOS with Delta_min."""
+    law, plain = g.TLOS(kappa_arc=0.05).state(), g.TLOS(kappa_arc=0.05)
+    y_e = 0.5
+    d_tv = g.tlos_lookahead(y_e, plain.delta_min, plain.delta_max, plain.k_delta)
+    gentle = law.update(gamma_p=0.0, kappa=0.01, y_e=y_e, U=1.5, dt=0.1)
+    tight = law.update(gamma_p=0.0, kappa=-0.1, y_e=y_e, U=1.5, dt=0.1)
+    assert gentle == pytest.approx(g.los_heading(0.0, y_e, d_tv), abs=1e-15)
+    assert tight == pytest.approx(g.los_heading(0.0, y_e, plain.delta_min), abs=1e-15)
+    # the default threshold 0: any curvature is an arc (Lenes' rule as before)
+    assert g.TLOS().state().update(gamma_p=0.0, kappa=0.01, y_e=y_e, U=1.5, dt=0.1) == \
+        pytest.approx(g.los_heading(0.0, y_e, plain.delta_min), abs=1e-15)
+    with pytest.raises(ValueError, match="kappa_arc"):
+        g.TLOS(kappa_arc=-0.1)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numba
 import numpy as np
@@ -44,10 +44,6 @@ __all__ = [
     "analyze",
 ]
 
-# Layout of the flat controller parameter vector.
-(C_KPSI, C_RMAX, C_RACC, C_KPR, C_KIR, C_KDR, C_FF1, C_FF2, C_KPU, C_KIU, C_FFU,
- C_IRMAX, C_IUMAX) = range(13)
-N_CONTROLLER_PARAMS = 13
 # Controller state per run: yaw-rate integral, speed integral, previous r_d, previous rate error.
 N_CONTROLLER_STATE = 4
 
@@ -64,6 +60,11 @@ class ControllerParams:
         Largest desired yaw rate, rad/s.
     r_acc : float
         Largest change of the desired yaw rate, rad/s^2.
+    turn_ff : float
+        Gain of the turn feed-forward: the desired yaw rate gets ``turn_ff * U * kappa``, the
+        rate at which the path tangent turns under a vessel sailing at ground speed ``U``
+        (0: off, the ArduPilot behaviour; 1: on). Without it a heading loop lags the desired
+        heading by ``r / k_psi`` in a steady turn.
     kp_r, ki_r, kd_r : float
         Yaw-rate PID gains, N m per (rad/s), N m per rad, N m per (rad/s^2).
     ff_r1, ff_r2 : float
@@ -90,23 +91,32 @@ class ControllerParams:
     ff_u: float
     i_r_max: float
     i_u_max: float
+    turn_ff: float = 0.0
 
     def __post_init__(self):
         for name in ("k_psi", "r_max", "r_acc"):
             check_positive(name, getattr(self, name))
         check_finite("ff_r1", self.ff_r1)
         for name in ("kp_r", "ki_r", "kd_r", "ff_r2", "kp_u", "ki_u", "ff_u",
-                     "i_r_max", "i_u_max"):
+                     "i_r_max", "i_u_max", "turn_ff"):
             check_nonnegative(name, getattr(self, name))
 
     def params(self):
-        """The flat parameter vector read by the controller kernel."""
-        return np.array([self.k_psi, self.r_max, self.r_acc, self.kp_r, self.ki_r, self.kd_r,
-                         self.ff_r1, self.ff_r2, self.kp_u, self.ki_u, self.ff_u, self.i_r_max,
-                         self.i_u_max], dtype=float)
+        """The flat parameter vector read by the controller kernel: the fields in declaration
+        order (the kernel's index constants ``C_*`` are derived from the same order)."""
+        return np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
 
     def to_dict(self):
         return asdict(self)
+
+
+#: index of each field of :class:`ControllerParams` in the flat parameter vector
+CONTROLLER_LAYOUT = {f.name: j for j, f in enumerate(fields(ControllerParams))}
+N_CONTROLLER_PARAMS = len(CONTROLLER_LAYOUT)
+(C_KPSI, C_RMAX, C_RACC, C_KPR, C_KIR, C_KDR, C_FF1, C_FF2, C_KPU, C_KIU, C_FFU, C_IRMAX,
+ C_IUMAX, C_TURNFF) = (CONTROLLER_LAYOUT[k] for k in (
+    "k_psi", "r_max", "r_acc", "kp_r", "ki_r", "kd_r", "ff_r1", "ff_r2", "kp_u", "ki_u", "ff_u",
+    "i_r_max", "i_u_max", "turn_ff"))
 
 
 def linearize_sway_yaw(vessel, speed):
@@ -207,7 +217,7 @@ def _rate_plant(vessel, speed, control_period):
 
 def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
                      heading_ratio=0.25, speed_bandwidth=0.5, r_max=0.4, r_acc=1.0,
-                     control_rate=10.0):
+                     control_rate=10.0, turn_feedforward=False):
     """Derive the autopilot tuning from the vessel model (loop shaping on the Nomoto model).
 
     - Yaw rate: the plant is the second-order Nomoto model of the linearised sway-yaw
@@ -240,6 +250,9 @@ def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
         Limits of the desired yaw rate (rad/s) and of its rate of change (rad/s^2).
     control_rate : float
         Sampling rate of the autopilot, Hz.
+    turn_feedforward : bool
+        Add the turn feed-forward ``U kappa`` to the desired yaw rate (``turn_ff = 1``);
+        off by default, as in ArduPilot.
 
     Returns
     -------
@@ -258,6 +271,8 @@ def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
                       ("speed_bandwidth", speed_bandwidth), ("r_max", r_max),
                       ("r_acc", r_acc), ("control_rate", control_rate)):
         check_positive(name, val)
+    if not isinstance(turn_feedforward, (bool, np.bool_)):
+        raise ValueError(f"turn_feedforward={turn_feedforward!r} must be True or False")
     for name, val in (("integral_ratio", integral_ratio), ("heading_ratio", heading_ratio)):
         if not 0.0 < val < 1.0:
             raise ValueError(f"{name}={val!r} must lie in (0, 1)")
@@ -284,7 +299,7 @@ def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
         ff_r1=float(ff1), ff_r2=float(ff2),
         kp_u=float(kp_u), ki_u=float(ki_u), ff_u=float(vessel.surge_damping),
         i_r_max=float(vessel.propeller_offset * (f_max - f_min)),
-        i_u_max=float(2.0 * f_max))
+        i_u_max=float(2.0 * f_max), turn_ff=1.0 if turn_feedforward else 0.0)
 
 
 @functools.lru_cache(maxsize=32)
@@ -415,14 +430,15 @@ def _clip(x, lim):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, dt):
+def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, r_turn, dt):
     """One update of the autopilot. Updates the controller state ``cs`` in place.
 
-    Returns (n1_cmd, n2_cmd, tau_u, tau_r, r_d).
+    ``r_turn = U kappa`` is the turn rate of the path under the vessel (used with
+    ``turn_ff``). Returns (n1_cmd, n2_cmd, tau_u, tau_r, r_d).
     """
     e = psi_d - psi
     e = (e + math.pi) % (2.0 * math.pi) - math.pi
-    r_d = _clip(cp[C_KPSI] * e, cp[C_RMAX])
+    r_d = _clip(cp[C_KPSI] * e + cp[C_TURNFF] * r_turn, cp[C_RMAX])
     r_d = cs[2] + _clip(r_d - cs[2], cp[C_RACC] * dt)
     e_r = r_d - r
     e_u = U_d - u

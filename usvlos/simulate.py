@@ -23,7 +23,8 @@ import pandas as pd
 
 from usvlos import metrics as _metrics
 from usvlos._validate import as_batch
-from usvlos.control import N_CONTROLLER_STATE, _controller_step, default_controller
+from usvlos.control import (N_CONTROLLER_PARAMS, N_CONTROLLER_STATE, _controller_step,
+                            default_controller)
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.laws import GuidanceLaw
 from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES, SpeedLaw
@@ -167,7 +168,7 @@ def _run_one(i, vp, cp, seg, closed, plen, back, ahead, law, LP, smode, SP, X0, 
                 _kinematic_outputs(vp, s, psi_d, cur[i, gi, 0], cur[i, gi, 1])
             else:
                 n1c, n2c, tau_u, tau_r, r_d = _controller_step(cp, vp, cs, psi_d, U_d, psim,
-                                                               s[5], s[3], tg)
+                                                               s[5], s[3], U * kap, tg)
         if k % log_every == 0 or done:
             vals[0] = k * dt
             for j in range(8):
@@ -348,7 +349,7 @@ def _simulate(scenario, law, columns=None, parallel=None):
     if isinstance(vessel, Vessel3DOF):
         cp = (scenario.controller or default_controller(vessel)).params()
     else:
-        cp = np.zeros(13)
+        cp = np.zeros(N_CONTROLLER_PARAMS)
     path = scenario.path
     nrows = nsteps // log_every + 2          # + the row of a run that ends between log rows
     LOG = np.full((n, len(cols), nrows), np.nan)

@@ -215,26 +215,34 @@ class ALOS(GuidanceLaw):
 class TLOS(GuidanceLaw):
     """LOS with time-varying lookahead (Lekkas and Fossen 2012; Lenes 2019, defaults).
 
-    ``arc_min=True`` uses ``Delta_min`` on curved parts of the path, as Lenes does.
+    ``arc_min=True`` uses ``Delta_min`` on the arcs of the path, as Lenes does: where
+    ``|kappa| > kappa_arc`` (1/m). With the default ``kappa_arc = 0`` every curved segment
+    counts as an arc, which on a sampled curve (every chord has some curvature) means the
+    whole curve; a threshold such as half the curvature of the path's real arcs applies the
+    rule on arcs only.
 
     Examples
     --------
     >>> TLOS().delta_max
     4.0
+    >>> TLOS(kappa_arc=0.05).kappa_arc
+    0.05
     """
 
     delta_min: float = 1.0
     delta_max: float = 4.0
     k_delta: float = 1.0
     arc_min: bool = True
+    kappa_arc: float = 0.0
     law_id = TLOS_ID
     name = "TLOS"
-    _columns = ("delta_min", "delta_max", "k_delta", "arc_min")
+    _columns = ("delta_min", "delta_max", "k_delta", "arc_min", "kappa_arc")
 
     def _validate(self):
         check_positive("delta_min", self.delta_min)
         check_positive("delta_max", self.delta_max)
         check_nonnegative("k_delta", self.k_delta)
+        check_nonnegative("kappa_arc", self.kappa_arc)
         if np.any(np.asarray(self.delta_max) < np.asarray(self.delta_min)):
             raise ValueError(f"delta_max={self.delta_max!r} must be >= delta_min={self.delta_min!r}")
 

@@ -40,7 +40,7 @@ def _law_step(law, p, st, gamma_p, kappa, y_e, U, beta_c, x, y, x_p, y_p, dt):
         st[0] = min(max(st[0] + dt * _alos_rate(y_e, delta, gamma), -beta_max), beta_max)
         return psi_d, _los(gamma_p, y_e, delta), y_e
     if law == TLOS_ID:
-        if p[3] > 0.0 and kappa != 0.0:
+        if p[3] > 0.0 and abs(kappa) > p[4]:
             delta = p[0]
         else:
             delta = _tlos_delta(y_e, p[0], p[1], p[2])

@@ -11,8 +11,9 @@ from usvlos import _jit_cache
 def test_every_module_with_kernels_is_hashed():
     root = Path(usvlos.__file__).parent
     with_kernels = {str(p.relative_to(root)) for p in root.rglob("*.py")
-                    if "numba.njit" in p.read_text() and p.name != "_jit_cache.py"}
-    assert with_kernels == set(_jit_cache.KERNEL_MODULES)
+                    if "numba.njit" in p.read_text() and p.name != "_jit_cache.py"
+                    and "__pycache__" not in p.parts}
+    assert with_kernels | set(_jit_cache.COMPILED_IN) == set(_jit_cache.KERNEL_MODULES)
 
 
 def test_cache_folder_is_named_after_the_kernel_hash(monkeypatch, tmp_path):

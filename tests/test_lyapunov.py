@@ -98,7 +98,7 @@ def test_given_beta_and_gamma_and_bad_inputs():
     with pytest.raises(ValueError, match="U"):
         ly.lyapunov_trace(res, U=np.ones(3))
     ilos = ul.simulate(ul.vessels.Kinematic(), LINE, g.ILOS(), duration=5.0, **NOMINAL)
-    with pytest.raises(ValueError, match="gamma"):
+    with pytest.raises(ValueError, match="beta_hat"):     # ILOS has no beta_hat state
         ly.lyapunov_trace(ilos)
     with pytest.raises(IndexError):
         tr.run(2)

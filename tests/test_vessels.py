@@ -65,10 +65,10 @@ def test_current_drifts_the_vessel_with_the_water(otter):
     """At rest with no thrust, the hull accelerates to the current velocity."""
     s = np.zeros(8)
     p = otter.params()
-    from usvlos.simulate import _rk4
+    from usvlos.maneuvers import _rk4_open_loop
     cn, ce = 0.3 * math.cos(math.radians(30)), 0.3 * math.sin(math.radians(30))
     for _ in range(4000):
-        _rk4(p, s, 0.0, 0.0, cn, ce, 0.0, 0.0, 0.0, 0.0, 0.05)
+        _rk4_open_loop(p, s, 0.0, 0.0, cn, ce, 0.05)
     vel_ned = np.array([s[3] * math.cos(s[2]) - s[4] * math.sin(s[2]),
                         s[3] * math.sin(s[2]) + s[4] * math.cos(s[2])])
     np.testing.assert_allclose(vel_ned, [cn, ce], atol=1e-4)
@@ -109,3 +109,93 @@ def test_closed_form_crossflow_equals_the_strip_sum(otter):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))
     assert _crossflow(p, 1.0, 0.0)[0] == pytest.approx(-0.5 * 1025 * otter.draft * otter.cd
                                                        * otter.length * 21 / 20)
+
+
+def _fossen_reference(vessel, state, n_cmd, current, tau_d):
+    """Fossen's 3-DOF model written out in matrices with numpy, for comparison with the
+    kernel: ``M nu_r' = tau - C(nu_r) nu_r - D(nu_r) nu_r`` in the relative velocity, plus
+    the rotating-frame terms of the (NED-constant) current, and the first-order shafts."""
+    x, y, psi, u, v, r, n1, n2 = state
+    cn, ce = current
+    c, s = math.cos(psi), math.sin(psi)
+    uc, vc = cn * c + ce * s, -cn * s + ce * c
+    nu_r = np.array([u - uc, v - vc, r])
+    M = vessel.M
+    m11, m22, m23 = M[0, 0], M[1, 1], M[1, 2]
+    C = np.array([[0.0, 0.0, -m22 * nu_r[1] - m23 * r],
+                  [0.0, 0.0, m11 * nu_r[0]],
+                  [m22 * nu_r[1] + m23 * r, -m11 * nu_r[0], 0.0]])
+    # cross-flow by the strip sum (the reference form), linear and quadratic yaw damping
+    L, n = vessel.length, vessel.n_strips
+    xs = -L / 2 + np.arange(n + 1) * L / n
+    w = nu_r[1] + xs * r
+    k = 0.5 * vessel.rho * vessel.draft * vessel.cd * L / n
+    Ycf, Ncf = -k * np.sum(np.abs(w) * w), -k * np.sum(xs * np.abs(w) * w)
+    T = [ul.vessels.thrust(vessel, n1), ul.vessels.thrust(vessel, n2)]
+    tau = np.array([T[0] + T[1] + tau_d[0], tau_d[1],
+                    vessel.propeller_offset * (T[0] - T[1]) + tau_d[2]])
+    D = np.array([vessel.surge_damping * nu_r[0], vessel.sway_damping * nu_r[1] - Ycf,
+                  vessel.yaw_damping * (1 + vessel.yaw_quadratic * abs(r)) * r - Ncf])
+    nu_r_dot = np.linalg.solve(M, tau - C @ nu_r - D)
+    # nu = nu_r + nu_c and nu_c' = -S(r) nu_c for a current constant in NED
+    nu_dot = nu_r_dot + np.array([r * vc, -r * uc, 0.0])
+    tn = vessel.shaft_time_constant
+    return np.array([u * c - v * s, u * s + v * c, r, *nu_dot,
+                     (n_cmd[0] - n1) / tn, (n_cmd[1] - n2) / tn])
+
+
+def test_3dof_kernel_equals_the_matrix_form_of_fossens_model(otter):
+    rng = np.random.default_rng(1)
+    kernel = ul.vessels.Vessel3DOF.derivatives
+    p = otter.params()
+    for _ in range(300):
+        state = np.r_[rng.normal(size=2) * 50, rng.uniform(-np.pi, np.pi),
+                      rng.normal(scale=[1.5, 0.3, 0.3]), rng.uniform(-100, 100, 2)]
+        n_cmd = rng.uniform(-100, 100, 2)
+        cur = rng.normal(scale=0.3, size=2)
+        tau_d = rng.normal(scale=[5, 5, 2])
+        got = np.array(kernel(p, *state[2:], *n_cmd, *cur, *tau_d, 0.0))
+        ref = _fossen_reference(otter, state, n_cmd, cur, tau_d)
+        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10)
+
+
+def test_kinematic_kernels_equal_their_numpy_form():
+    """Paper eqs. 1-6: x' = u cos psi + c_n, y' = u sin psi + c_e with u = (u1 + u2)/2; the
+    heading loop r = clip(ssa(psi_d - psi)/T, r_max); u, v are ground velocities in body axes."""
+    from usvlos.vessels import Kinematic
+    rng = np.random.default_rng(2)
+    for vessel in (Kinematic(), Kinematic(heading_time_constant=2.0, max_yaw_rate=0.3)):
+        p = vessel.params()
+        for _ in range(200):
+            psi, psi_d = rng.uniform(-np.pi, np.pi, 2)
+            u1, u2 = rng.uniform(0, 3, 2)
+            cn, ce = rng.normal(scale=0.3, size=2)
+            d = Kinematic.derivatives(p, psi, 0.0, 0.0, 0.0, u1, u2, 0.0, 0.0, cn, ce, 0.0, 0.0,
+                                      0.0, psi_d)
+            uw = 0.5 * (u1 + u2)
+            r = 0.0
+            if vessel.heading_time_constant is not None:
+                r = np.clip(ul.ssa(psi_d - psi) / 2.0, -0.3, 0.3)
+            np.testing.assert_allclose(d, [uw * np.cos(psi) + cn, uw * np.sin(psi) + ce, r,
+                                           0, 0, 0, 0, 0], rtol=1e-13, atol=1e-15)
+            s = np.array([0.0, 0.0, psi, 0.0, 0.0, 0.0, u1, u2])
+            Kinematic.after_step(p, s, psi_d, cn, ce)
+            R = np.array([[np.cos(psi), -np.sin(psi)], [np.sin(psi), np.cos(psi)]])
+            np.testing.assert_allclose(R @ s[3:5], [uw * np.cos(psi) + cn,
+                                                    uw * np.sin(psi) + ce], atol=1e-13)
+            assert s[5] == pytest.approx(r, abs=1e-15)
+
+
+def test_a_vessel_of_ones_own_is_a_parameter_set():
+    """A user's 3-DOF vessel is a Vessel3DOF with its own mass, damping and thruster data;
+    its envelope and its autopilot come from those numbers."""
+    boat = ul.vessels.Vessel3DOF(mass_matrix=((150.0, 0, 0), (0, 280.0, 15.0), (0, 15.0, 90.0)),
+                                 surge_damping=60.0, sway_damping=280.0, yaw_damping=90.0,
+                                 k_pos=0.02, k_neg=0.012, n_max=120.0, n_min=-110.0,
+                                 propeller_offset=0.5, length=3.0, name="MyBoat")
+    assert boat.max_speed == pytest.approx(2 * 0.02 * 120.0 ** 2 / 60.0)
+    res = ul.simulate(boat, ul.paths.Line((0, 0), (300, 0)), ul.guidance.LOS(delta=8.0),
+                      duration=150.0, speed=2.0, initial=dict(y=10.0))
+    d = res.run(0)
+    assert abs(d["y_e"].iloc[-1]) < 0.05            # the derived autopilot holds the line
+    assert d["u"].iloc[-1] == pytest.approx(2.0, rel=0.02)

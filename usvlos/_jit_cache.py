@@ -17,8 +17,11 @@ from pathlib import Path
 import numba
 
 _HERE = Path(__file__).resolve().parent
-KERNEL_MODULES = ("vessels.py", "control.py", "paths.py", "simulate.py", "maneuvers.py",
-                  "guidance/kernels.py", "guidance/step.py")
+KERNEL_MODULES = ("vessels.py", "control.py", "paths.py", "maneuvers.py", "_engine.py",
+                  "guidance/kernels.py", "guidance/law.py", "guidance/speed.py")
+#: of those, the modules without kernels of their own whose definitions the generated loops
+#: compile in (the law-input record, the speed-law constants)
+COMPILED_IN = ("guidance/law.py", "guidance/speed.py")
 
 
 def kernel_hash():
@@ -28,6 +31,17 @@ def kernel_hash():
         h.update(name.encode())
         h.update((_HERE / name).read_bytes())
     return h.hexdigest()[:16]
+
+
+def cache_folder():
+    """The folder of numba's on-disk cache (the user's ``NUMBA_CACHE_DIR`` if set)."""
+    return Path(os.environ.get("NUMBA_CACHE_DIR") or numba.config.CACHE_DIR
+                or _HERE / "__pycache__" / f"numba-{kernel_hash()}")
+
+
+def generated_folder():
+    """Where the generated simulation loops (:mod:`usvlos._engine`) are written."""
+    return cache_folder() / "engines"
 
 
 def configure():

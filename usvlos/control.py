@@ -455,3 +455,10 @@ def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, r_turn, dt):
     cs[2] = r_d
     cs[3] = e_r
     return n1, n2, tu, tr, r_d
+
+
+@numba.njit(cache=True, error_model="numpy")
+def autopilot_kernel(vp, cp, cs, s, psi_d, U_d, psi_m, r_turn, cn, ce, dt):
+    """The actuation kernel of a 3-DOF vessel (:class:`usvlos.vessels.VesselModel`): the
+    autopilot step on the measured heading and the true yaw rate and surge speed."""
+    return _controller_step(cp, vp, cs, psi_d, U_d, psi_m, s[5], s[3], r_turn, dt)

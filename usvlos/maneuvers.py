@@ -14,8 +14,7 @@ import numpy as np
 import pandas as pd
 
 from usvlos._validate import check_finite, check_positive
-from usvlos.simulate import _rk4
-from usvlos.vessels import Vessel3DOF
+from usvlos.vessels import Vessel3DOF, _f3dof
 
 __all__ = ["Maneuver", "turning_circle", "speed_trial", "zigzag"]
 
@@ -43,6 +42,23 @@ class Maneuver:
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _rk4_open_loop(vp, s, n1c, n2c, cn, ce, h):
+    """One classical RK4 step of the 3-DOF state ``s`` with the commands and the current
+    (north, east) held."""
+    psi, u, v, r, n1, n2 = s[2], s[3], s[4], s[5], s[6], s[7]
+    h2 = 0.5 * h
+    a = _f3dof(vp, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, 0.0, 0.0, 0.0)
+    b = _f3dof(vp, psi + h2 * a[2], u + h2 * a[3], v + h2 * a[4], r + h2 * a[5],
+               n1 + h2 * a[6], n2 + h2 * a[7], n1c, n2c, cn, ce, 0.0, 0.0, 0.0)
+    c = _f3dof(vp, psi + h2 * b[2], u + h2 * b[3], v + h2 * b[4], r + h2 * b[5],
+               n1 + h2 * b[6], n2 + h2 * b[7], n1c, n2c, cn, ce, 0.0, 0.0, 0.0)
+    d = _f3dof(vp, psi + h * c[2], u + h * c[3], v + h * c[4], r + h * c[5],
+               n1 + h * c[6], n2 + h * c[7], n1c, n2c, cn, ce, 0.0, 0.0, 0.0)
+    for j in range(8):
+        s[j] += h / 6.0 * (a[j] + 2.0 * b[j] + 2.0 * c[j] + d[j])
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _open_loop(vp, s0, n1c, n2c, dt, nsteps, zig, out):
     """Integrate with fixed commands; zig > 0: zig-zag (swap the commands at +-zig rad)."""
     s = s0.copy()
@@ -60,7 +76,7 @@ def _open_loop(vp, s0, n1c, n2c, dt, nsteps, zig, out):
                 a, b = b, a
             elif e < -zig and a < b:
                 a, b = b, a
-        _rk4(vp, s, a, b, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, dt)
+        _rk4_open_loop(vp, s, a, b, 0.0, 0.0, dt)
 
 
 def _run(vessel, n, duration, dt, zig=0.0, initial_speed=0.0):

@@ -223,6 +223,9 @@ def _check_fixed(cls, fixed, names):
         if not f.init or f.name in names:
             continue
         v = fixed.get(f.name, f.default)
+        if isinstance(v, (bool, np.bool_)):         # a switch stays a bool
+            out[f.name] = bool(v)
+            continue
         if np.ndim(v) != 0 or isinstance(v, (str, bytes)):
             raise ValueError(f"fixed[{f.name!r}]={v!r} must be a scalar (sweep a parameter "
                              "through grid=)")

@@ -27,6 +27,7 @@ import numpy as np
 from usvlos._validate import check_finite, check_positive
 
 __all__ = [
+    "VesselModel",
     "Vessel3DOF",
     "Kinematic",
     "Otter",
@@ -82,8 +83,50 @@ KIND_3DOF, KIND_KINEMATIC = 0, 1
 _FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
 
 
+class VesselModel:
+    """What a vessel model declares for the simulator (the base of every model).
+
+    A model is a frozen dataclass of its parameters with
+
+    - ``params()``: its flat float parameter vector, read by its kernels;
+    - ``derivatives`` (a numba kernel):
+      ``(p, psi, u, v, r, n1, n2, n1_cmd, n2_cmd, current_n, current_e, tau_u, tau_v, tau_r,
+      psi_d) -> d/dt [x, y, psi, u, v, r, n1, n2]``, integrated by the loop's RK4 with the
+      inputs held over the step;
+    - ``after_step`` (a numba kernel) ``(p, state, psi_d, current_n, current_e)``: refreshes
+      derived entries of the state after a step (nothing for a dynamic model);
+    - ``actuation``: ``"module:kernel"``, the kernel that turns the guidance into actuator
+      commands at each guidance update,
+      ``(p, controller_params, controller_state, state, psi_d, U_d, psi_measured, r_turn,
+      current_n, current_e, dt) -> (n1_cmd, n2_cmd, tau_u, tau_r, r_d)``
+      (for a 3-DOF vessel the autopilot of :mod:`usvlos.control`);
+    - ``controller_design``: ``"module:function"`` giving the default controller parameters
+      of a vessel (None: the model has no controller);
+    - ``max_speed``, ``max_yaw_rate``, ``max_dt``: its envelope, and
+      ``check_initial(states)``: refuses initial states outside it.
+
+    The state vector of every model is ``[x, y, psi, u, v, r, n1, n2]`` (the log's columns);
+    a model with other actuators maps them onto ``n1, n2``.
+    """
+
+    controller_design = None
+
+    def controller_vector(self, controller=None):
+        """The flat controller parameters the loop reads (the default design when None)."""
+        if self.controller_design is None:
+            if controller is not None:
+                raise ValueError(f"controller={controller!r}: the {self.name} model has no "
+                                 "autopilot; leave controller=None")
+            return np.zeros(1)
+        from usvlos._engine import resolve
+        return (controller or resolve(self.controller_design)(self)).params()
+
+    def check_initial(self, states):
+        """Raise ValueError if an initial state ``(N, 8)`` lies outside the model's range."""
+
+
 @dataclass(frozen=True)
-class Vessel3DOF:
+class Vessel3DOF(VesselModel):
     """Fossen's 3-DOF surge-sway-yaw model of a twin-propeller (differential thrust) vessel.
 
     ``M nu_r' + C(nu_r) nu_r + D(nu_r) nu_r = tau + tau_d`` with ``M`` the rigid-body plus
@@ -141,6 +184,10 @@ class Vessel3DOF:
     propeller_offset: float = 0.395
     name: str = "Vessel3DOF"
     _cd: float = field(init=False, repr=False, compare=False)
+
+    #: the kernels the simulation loop uses for this model (see :class:`VesselModel`)
+    actuation = "usvlos.control:autopilot_kernel"
+    controller_design = "usvlos.control:default_controller"
 
     def __post_init__(self):
         M = np.asarray(self.mass_matrix, dtype=float)
@@ -273,7 +320,14 @@ class Vessel3DOF:
         p[P_YP] = self.propeller_offset
         return p
 
-    def derivatives(self, state, n_cmd, current=(0.0, 0.0), tau_d=(0.0, 0.0, 0.0)):
+    def check_initial(self, states):
+        for j, key in ((6, "n1"), (7, "n2")):
+            bad = (states[:, j] > self.n_max) | (states[:, j] < self.n_min)
+            if np.any(bad):
+                raise ValueError(f"initial[{key!r}]={states[bad, j][0]!r} must lie in the shaft "
+                                 f"speed range [{self.n_min:.2f}, {self.n_max:.2f}] rad/s")
+
+    def state_derivative(self, state, n_cmd, current=(0.0, 0.0), tau_d=(0.0, 0.0, 0.0)):
         """State derivative of one vessel (a convenience for analysis; not used in the loop).
 
         Parameters
@@ -289,7 +343,7 @@ class Vessel3DOF:
 
         Examples
         --------
-        >>> d = Otter().derivatives([0, 0, 0, 1.829, 0, 0, 80, 80], [80, 80])
+        >>> d = Otter().state_derivative([0, 0, 0, 1.829, 0, 0, 80, 80], [80, 80])
         >>> print(f"{d[3]:+.4f} m/s^2")  # near steady: thrust balances linear surge damping
         -0.0003 m/s^2
         """
@@ -328,7 +382,7 @@ def Otter(payload=25.0, **overrides):
 
 
 @dataclass(frozen=True)
-class Kinematic:
+class Kinematic(VesselModel):
     """The paper's kinematic differential-thrust model (paper eqs. 1-6), the nominal system.
 
     ``u = (u1 + u2) / 2``, ``r = (u1 - u2) / a``, ``v = 0`` through the water; ground velocity
@@ -357,6 +411,8 @@ class Kinematic:
     heading_time_constant: float | None = None
     max_yaw_rate: float = 0.5
     name: str = "Kinematic"
+
+    actuation = "usvlos.vessels:_kinematic_actuate"
 
     def __post_init__(self):
         check_positive("propeller_spacing", self.propeller_spacing)
@@ -582,3 +638,47 @@ def _kinematic_outputs(p, s, psi_d, cn, ce):
     s[3] = 0.5 * (s[6] + s[7]) + cn * c + ce * sn
     s[4] = -cn * sn + ce * c
     s[5] = _kinematic_yaw_rate_psi(p, s[2], psi_d)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _f3dof_model(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
+    """The 3-DOF model's ``derivatives`` kernel (:class:`VesselModel`): :func:`_f3dof`."""
+    return _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _no_after_step(p, s, psi_d, cn, ce):
+    """A dynamic model derives nothing after a step."""
+    return
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _kinematic_derivatives(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
+    """The kinematic model's ``derivatives`` kernel: (x, y, psi) move, the propeller speeds
+    ``u1 = n1``, ``u2 = n2`` are held, ``u, v, r`` are outputs (see :func:`_kinematic_outputs`)."""
+    a = _fkinematic(p, psi, n1, n2, psi_d, cn, ce)
+    return a[0], a[1], a[2], 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _kinematic_actuate(p, cp, cs, s, psi_d, U_d, psi_m, r_turn, cn, ce, dt):
+    """The kinematic model's actuation: perfect heading (``psi = psi_d``) or the heading
+    loop's yaw rate, and the propeller speeds ``u1,2 = U_d +- (a/2) r``."""
+    if p[P_TPSI] <= 0.0:
+        s[2] = psi_d
+        r_d = 0.0
+    else:
+        r_d = s[5]
+    half_a = p[P_YP]
+    n1c = U_d + half_a * r_d
+    n2c = U_d - half_a * r_d
+    s[6] = n1c
+    s[7] = n2c
+    _kinematic_outputs(p, s, psi_d, cn, ce)
+    return n1c, n2c, 0.0, 0.0, r_d
+
+
+Vessel3DOF.derivatives = staticmethod(_f3dof_model)
+Vessel3DOF.after_step = staticmethod(_no_after_step)
+Kinematic.derivatives = staticmethod(_kinematic_derivatives)
+Kinematic.after_step = staticmethod(_kinematic_outputs)

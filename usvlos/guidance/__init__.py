@@ -1,7 +1,9 @@
 """Guidance laws: LOS, ILOS, ALOS, TLOS, VFILOS, VFALOS and Nelson's vector field.
 
 Each law exists as pure functions (:mod:`usvlos.guidance.kernels`, numpy in, numpy out) and
-as a validated parameter dataclass that the simulator runs in batch.
+as one declaration (:mod:`usvlos.guidance.law`): a validated parameter dataclass with its
+states, heading and rates, which the simulator compiles and runs in batch. A user's law is
+declared the same way (see :mod:`usvlos.guidance.law`).
 """
 
 from usvlos.guidance.kernels import (alos_heading, alos_rate, ilos_heading, ilos_rate,
@@ -9,12 +11,14 @@ from usvlos.guidance.kernels import (alos_heading, alos_rate, ilos_heading, ilos
                                      nelson_orbit_course, speed_law, tlos_lookahead,
                                      vf_offset, vf_radius, vfalos_heading, vfalos_rate,
                                      vfilos_heading, vfilos_rate)
-from usvlos.guidance.laws import (ALOS, ILOS, LAWS, LOS, TLOS, VFALOS, VFILOS, GuidanceLaw,
-                                  LawState, Nelson, make_law)
+from usvlos.guidance.law import (LAWS, GuidanceLaw, LawInputs, LawState, law_class, make_law,
+                                 param, register)
+from usvlos.guidance.laws import ALOS, BUILTIN_LAWS, ILOS, LOS, TLOS, VFALOS, VFILOS, Nelson
 from usvlos.guidance.speed import SpeedLaw
 
 __all__ = [
-    "GuidanceLaw", "LawState", "LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson",
+    "GuidanceLaw", "LawInputs", "LawState", "param", "register", "law_class",
+    "LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS",
     "LAWS", "make_law", "SpeedLaw",
     "los_heading", "ilos_heading", "ilos_rate", "alos_heading", "alos_rate", "tlos_lookahead",
     "vf_offset", "vf_radius", "vfalos_heading", "vfalos_rate", "vfilos_heading", "vfilos_rate",

@@ -1,130 +1,26 @@
-"""Guidance laws as frozen parameter dataclasses (validated), batch-aware.
+"""The built-in guidance laws, each one declaration (see :mod:`usvlos.guidance.law`).
 
-Each field may be a scalar or a 1-D array of length N (a batch of N runs). ``matrix(n)``
-broadcasts them to the ``(n, N_LAW_PARAMS)`` array read by :func:`usvlos.guidance.step._law_step`.
-``law.state()`` gives the same algorithm as an object that holds its state (filterpy style).
+Each field may be a scalar or a 1-D array of length N (a batch of N runs). The heading and
+rate functions call the pure functions of :mod:`usvlos.guidance.kernels` (their compiled
+forms, ``_los`` ...), so that an analysis and the simulator share one formula.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from usvlos._validate import as_batch, check_nonnegative, check_positive, check_range
-from usvlos.guidance.kernels import vf_offset
-from usvlos.guidance.step import (ALOS_ID, ILOS_ID, LOS_ID, N_LAW_PARAMS, N_LAW_STATE,
-                                  NELSON_ID, TLOS_ID, VFALOS_ID, VFILOS_ID, _law_step)
+from usvlos.guidance.kernels import (_alos, _alos_rate, _ilos, _ilos_rate, _los, _nelson_line,
+                                     _nelson_orbit, _tlos_delta, _vf_offset, vf_offset)
+from usvlos.guidance.law import LAWS, GuidanceLaw, make_law, param, register
 
-__all__ = ["GuidanceLaw", "LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson",
-           "LawState", "LAWS", "make_law"]
+__all__ = ["LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS",
+           # re-exported from usvlos.guidance.law for the modules that import them from here
+           "LAWS", "GuidanceLaw", "make_law"]
 
-
-class GuidanceLaw:
-    """Common behaviour of the laws (not instantiated directly)."""
-
-    law_id: int = -1
-    name: str = ""
-    #: names of the fields, in the order of the parameter matrix columns
-    _columns: tuple = ()
-    #: law state columns that appear in the simulation log
-    state_columns: tuple = ()
-
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            a = np.asarray(v, dtype=float) if not isinstance(v, bool) else np.asarray(float(v))
-            if a.ndim > 1:
-                raise ValueError(f"{f.name} has shape {a.shape}; a law parameter is a scalar "
-                                 "or a 1-D array (one value per run)")
-            if a.ndim == 1 and a.size == 0:
-                raise ValueError(f"{f.name} is an empty array")
-            object.__setattr__(self, f.name, float(a) if a.ndim == 0 else a.copy())
-        sizes = {np.size(getattr(self, f.name)) for f in fields(self)
-                 if np.ndim(getattr(self, f.name)) == 1}
-        if len(sizes) > 1:
-            raise ValueError(f"{self.name}: array parameters have different lengths {sorted(sizes)}")
-        self._validate()
-
-    def _validate(self):  # pragma: no cover - every law overrides it
-        raise NotImplementedError
-
-    @property
-    def batch_size(self):
-        """Length of the array parameters, or None when every parameter is a scalar."""
-        for f in fields(self):
-            if np.ndim(getattr(self, f.name)) == 1:
-                return int(np.size(getattr(self, f.name)))
-        return None
-
-    def matrix(self, n):
-        """Parameters broadcast to an ``(n, N_LAW_PARAMS)`` float array."""
-        P = np.zeros((n, N_LAW_PARAMS))
-        for j, name in enumerate(self._columns):
-            P[:, j] = as_batch(name, getattr(self, name), n)
-        return P
-
-    def params(self):
-        """The parameters as a dict (values may be arrays)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-    def check_path(self, path):
-        """Raise ValueError if the law cannot be used on ``path`` (default: any path is fine)."""
-
-    def state(self):
-        """A :class:`LawState`: the law as an object that holds its state."""
-        if self.batch_size not in (None, 1):
-            raise ValueError(f"state() needs scalar parameters; {self.name} has a batch of "
-                             f"{self.batch_size}")
-        return LawState(self)
-
-    def __eq__(self, other):
-        if type(other) is not type(self):
-            return NotImplemented
-        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
-                   for f in fields(self))
-
-    __hash__ = None
-
-
-class LawState:
-    """A guidance law with its internal state (``beta_hat``, ``y_int``), one run.
-
-    Examples
-    --------
-    >>> law = ALOS(delta=10.0, gamma=0.001).state()
-    >>> for _ in range(10):
-    ...     psi_d = law.update(gamma_p=0.0, kappa=0.0, y_e=2.0, U=1.5, dt=0.1)
-    >>> print(f"beta_hat = {law.beta_hat:.6f} rad, psi_d = {psi_d:.4f} rad")
-    beta_hat = 0.001961 rad, psi_d = -0.1992 rad
-    """
-
-    def __init__(self, law):
-        self.law = law
-        self._p = law.matrix(1)[0]
-        self._st = np.zeros(N_LAW_STATE)
-        self.e_v = 0.0
-        self.chi_d = 0.0
-
-    @property
-    def beta_hat(self):
-        return float(self._st[0])
-
-    @property
-    def y_int(self):
-        return float(self._st[1])
-
-    def reset(self, beta_hat=0.0, y_int=0.0):
-        self._st[:] = (beta_hat, y_int)
-
-    def update(self, gamma_p, kappa, y_e, U, dt, beta_c=0.0, x=0.0, y=0.0, x_p=0.0, y_p=0.0):
-        """Desired heading now; then the state advances by ``dt`` (explicit Euler)."""
-        psi_d, self.chi_d, self.e_v = _law_step(self.law.law_id, self._p, self._st,
-                                                float(gamma_p), float(kappa), float(y_e),
-                                                float(U), float(beta_c), float(x), float(y),
-                                                float(x_p), float(y_p), float(dt))
-        return psi_d
+_BETA_MAX = math.radians(20.0)
 
 
 def _check_vf_path(law, path):
@@ -148,17 +44,15 @@ class LOS(GuidanceLaw):
 
     Examples
     --------
-    >>> LOS(delta=5.0).law_id
-    0
+    >>> LOS(delta=5.0).delta
+    5.0
     """
 
-    delta: float = 5.0
-    law_id = LOS_ID
-    name = "LOS"
-    _columns = ("delta",)
+    delta: float = param(5.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
 
-    def _validate(self):
-        check_positive("delta", self.delta)
+    @staticmethod
+    def heading(p, x, g):
+        return _los(g.gamma_p, g.y_e, p.delta)
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,20 +63,22 @@ class ILOS(GuidanceLaw):
 
     Examples
     --------
-    >>> ILOS(delta=5.0, sigma=0.05).state_columns
+    >>> ILOS(delta=5.0, sigma=0.05).states
     ('y_int',)
     """
 
-    delta: float = 5.0
-    sigma: float = 0.05
-    law_id = ILOS_ID
-    name = "ILOS"
-    _columns = ("delta", "sigma")
-    state_columns = ("y_int",)
+    delta: float = param(5.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
+    sigma: float = param(0.05, low=0.0, doc="integral gain sigma, m/s")
+    states = ("y_int",)
 
-    def _validate(self):
-        check_positive("delta", self.delta)
-        check_nonnegative("sigma", self.sigma)
+    @staticmethod
+    def heading(p, x, g):
+        return (_ilos(g.gamma_p, g.y_e, x.y_int, p.delta, p.sigma),
+                _los(g.gamma_p, g.y_e, p.delta), g.y_e)
+
+    @staticmethod
+    def rates(p, x, g):
+        return _ilos_rate(g.y_e, x.y_int, p.delta, p.sigma)
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,18 +93,24 @@ class ALOS(GuidanceLaw):
     (10.0, 0.001)
     """
 
-    delta: float = 10.0
-    gamma: float = 0.001
-    beta_max: float = math.radians(20.0)
-    law_id = ALOS_ID
-    name = "ALOS"
-    _columns = ("delta", "gamma", "beta_max")
-    state_columns = ("beta_hat",)
+    delta: float = param(10.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
+    gamma: float = param(0.001, low=0.0, doc="adaptation gain gamma, 1/(m s)")
+    beta_max: float = param(_BETA_MAX, low=0.0, high=math.pi / 2, low_open=True, high_open=True,
+                            doc="bound of the crab-angle estimate, rad")
+    states = ("beta_hat",)
 
-    def _validate(self):
-        check_positive("delta", self.delta)
-        check_nonnegative("gamma", self.gamma)
-        check_range("beta_max", self.beta_max, 0.0, math.pi / 2, lo_open=True, hi_open=True)
+    @staticmethod
+    def heading(p, x, g):
+        return (_alos(g.gamma_p, g.y_e, x.beta_hat, p.delta), _los(g.gamma_p, g.y_e, p.delta),
+                g.y_e)
+
+    @staticmethod
+    def rates(p, x, g):
+        return _alos_rate(g.y_e, p.delta, p.gamma)
+
+    @staticmethod
+    def limits(p):
+        return ((-p.beta_max, p.beta_max),)
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,22 +131,24 @@ class TLOS(GuidanceLaw):
     0.05
     """
 
-    delta_min: float = 1.0
-    delta_max: float = 4.0
-    k_delta: float = 1.0
-    arc_min: bool = True
-    kappa_arc: float = 0.0
-    law_id = TLOS_ID
-    name = "TLOS"
-    _columns = ("delta_min", "delta_max", "k_delta", "arc_min", "kappa_arc")
+    delta_min: float = param(1.0, low=0.0, low_open=True, doc="smallest lookahead, m")
+    delta_max: float = param(4.0, low=0.0, low_open=True, doc="largest lookahead, m")
+    k_delta: float = param(1.0, low=0.0, doc="decay of the lookahead with y_e^2, 1/m^2")
+    arc_min: bool = param(True, doc="Delta = Delta_min on arcs (Lenes 2019)")
+    kappa_arc: float = param(0.0, low=0.0, doc="curvature above which a segment is an arc, 1/m")
 
-    def _validate(self):
-        check_positive("delta_min", self.delta_min)
-        check_positive("delta_max", self.delta_max)
-        check_nonnegative("k_delta", self.k_delta)
-        check_nonnegative("kappa_arc", self.kappa_arc)
+    def validate(self):
         if np.any(np.asarray(self.delta_max) < np.asarray(self.delta_min)):
-            raise ValueError(f"delta_max={self.delta_max!r} must be >= delta_min={self.delta_min!r}")
+            raise ValueError(f"TLOS: delta_max={self.delta_max!r} must be >= "
+                             f"delta_min={self.delta_min!r}")
+
+    @staticmethod
+    def heading(p, x, g):
+        if p.arc_min and abs(g.kappa) > p.kappa_arc:
+            delta = p.delta_min
+        else:
+            delta = _tlos_delta(g.y_e, p.delta_min, p.delta_max, p.k_delta)
+        return _los(g.gamma_p, g.y_e, delta)
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,56 +164,64 @@ class VFILOS(GuidanceLaw):
     0.0333
     """
 
-    delta: float = 5.0
-    sigma: float = 0.0333
-    k: float = 0.3
-    r_min: float = 1.0
-    law_id = VFILOS_ID
-    name = "VFILOS"
-    _columns = ("delta", "sigma", "k", "r_min")
-    state_columns = ("y_int",)
-
-    def _validate(self):
-        check_positive("delta", self.delta)
-        check_nonnegative("sigma", self.sigma)
-        check_positive("k", self.k)
-        check_nonnegative("r_min", self.r_min)
+    delta: float = param(5.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
+    sigma: float = param(0.0333, low=0.0, doc="integral gain sigma (dimensionless)")
+    k: float = param(0.3, low=0.0, low_open=True, doc="vector-field gain k, 1/m")
+    r_min: float = param(1.0, low=0.0, doc="vector-field radius parameter r_min, m")
+    states = ("y_int",)
 
     def check_path(self, path):
         _check_vf_path(self, path)
+
+    @staticmethod
+    def heading(p, x, g):
+        e_v = g.y_e - _vf_offset(g.kappa, p.k, p.r_min)
+        return (_ilos(g.gamma_p, e_v, x.y_int, p.delta, p.sigma), _los(g.gamma_p, e_v, p.delta),
+                e_v)
+
+    @staticmethod
+    def rates(p, x, g):
+        e_v = g.y_e - _vf_offset(g.kappa, p.k, p.r_min)
+        e = e_v + p.sigma * x.y_int
+        return g.U * e_v / math.sqrt(e * e + p.delta * p.delta)
 
 
 @dataclass(frozen=True, eq=False)
 class VFALOS(GuidanceLaw):
     """Vector-field adaptive LOS (the paper, eqs. 15-17, in the form valid for both turn
-    directions; EQUATIONS.md section 3), with the projection ``|beta_hat| <= beta_max``.
+    directions; ``docs/theory.md`` section 7), with the projection ``|beta_hat| <= beta_max``.
 
     Examples
     --------
     >>> law = VFALOS(delta=5.0, gamma=0.002, k=0.3, r_min=1.0)
-    >>> law.state_columns
+    >>> law.states
     ('beta_hat',)
     """
 
-    delta: float = 5.0
-    gamma: float = 0.002
-    k: float = 0.3
-    r_min: float = 1.0
-    beta_max: float = math.radians(20.0)
-    law_id = VFALOS_ID
-    name = "VFALOS"
-    _columns = ("delta", "gamma", "k", "r_min", "beta_max")
-    state_columns = ("beta_hat",)
-
-    def _validate(self):
-        check_positive("delta", self.delta)
-        check_nonnegative("gamma", self.gamma)
-        check_positive("k", self.k)
-        check_nonnegative("r_min", self.r_min)
-        check_range("beta_max", self.beta_max, 0.0, math.pi / 2, lo_open=True, hi_open=True)
+    delta: float = param(5.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
+    gamma: float = param(0.002, low=0.0, doc="adaptation gain gamma, 1/(m s)")
+    k: float = param(0.3, low=0.0, low_open=True, doc="vector-field gain k, 1/m")
+    r_min: float = param(1.0, low=0.0, doc="vector-field radius parameter r_min, m")
+    beta_max: float = param(_BETA_MAX, low=0.0, high=math.pi / 2, low_open=True, high_open=True,
+                            doc="bound of the crab-angle estimate, rad")
+    states = ("beta_hat",)
 
     def check_path(self, path):
         _check_vf_path(self, path)
+
+    @staticmethod
+    def heading(p, x, g):
+        e_v = g.y_e - _vf_offset(g.kappa, p.k, p.r_min)
+        return (_alos(g.gamma_p, e_v, x.beta_hat, p.delta), _los(g.gamma_p, e_v, p.delta), e_v)
+
+    @staticmethod
+    def rates(p, x, g):
+        e_v = g.y_e - _vf_offset(g.kappa, p.k, p.r_min)
+        return _alos_rate(e_v, p.delta, p.gamma)
+
+    @staticmethod
+    def limits(p):
+        return ((-p.beta_max, p.beta_max),)
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,33 +236,30 @@ class Nelson(GuidanceLaw):
     True
     """
 
-    k_line: float = 0.2
-    k_orbit: float = 2.0
-    chi_inf: float = math.pi / 2
-    course: bool = True
-    law_id = NELSON_ID
-    name = "Nelson"
-    _columns = ("k_line", "k_orbit", "chi_inf", "course")
+    k_line: float = param(0.2, low=0.0, low_open=True, doc="straight-line field gain, 1/m")
+    k_orbit: float = param(2.0, low=0.0, low_open=True, doc="orbit field gain")
+    chi_inf: float = param(math.pi / 2, low=0.0, high=math.pi / 2, low_open=True,
+                           doc="approach angle far from a line, rad")
+    course: bool = param(True, doc="command the course (subtract the crab angle)")
 
-    def _validate(self):
-        check_positive("k_line", self.k_line)
-        check_positive("k_orbit", self.k_orbit)
-        check_range("chi_inf", self.chi_inf, 0.0, math.pi / 2, lo_open=True)
+    @staticmethod
+    def heading(p, x, g):
+        if g.kappa == 0.0:
+            chi_d = _nelson_line(g.gamma_p, g.y_e, p.k_line, p.chi_inf)
+        else:
+            rho = 1.0 / abs(g.kappa)
+            lam = 1.0 if g.kappa > 0.0 else -1.0
+            # centre of curvature lies on the starboard normal for kappa > 0
+            cx = g.x_p - math.sin(g.gamma_p) / g.kappa
+            cy = g.y_p + math.cos(g.gamma_p) / g.kappa
+            d = math.hypot(g.x - cx, g.y - cy)
+            gamma_c = math.atan2(g.y - cy, g.x - cx)
+            chi_d = _nelson_orbit(gamma_c, d, rho, lam, p.k_orbit)
+        psi_d = chi_d - g.beta_c if p.course else chi_d
+        return psi_d, chi_d, g.y_e
 
 
-LAWS = {cls.name.lower(): cls for cls in (LOS, ILOS, ALOS, TLOS, VFILOS, VFALOS, Nelson)}
-
-
-def make_law(name, **params):
-    """Build a law from its (case-insensitive) name.
-
-    Examples
-    --------
-    >>> make_law("vfalos", delta=4.0).delta
-    4.0
-    """
-    try:
-        cls = LAWS[str(name).lower()]
-    except KeyError:
-        raise ValueError(f"law={name!r} is not known; choose one of {sorted(LAWS)}") from None
-    return cls(**params)
+#: the laws of the package, registered by name
+BUILTIN_LAWS = (LOS, ILOS, ALOS, TLOS, VFILOS, VFALOS, Nelson)
+for _cls in BUILTIN_LAWS:
+    register(_cls)

@@ -1,0 +1,451 @@
+"""The compiled simulation loop, made for each (guidance law, vessel model) pair.
+
+The loop below (:data:`_TEMPLATE`) is written once. For each law class and vessel class it
+is specialised by plugging in the law's declared functions (``heading``, ``rates``,
+``limits``) and the vessel's kernels (``derivatives``, ``actuate``, ``after_step``): a
+small module is generated from the template and the declarations, written to the numba
+cache folder and imported, so that numba compiles one loop in which the law and the
+vessel are inlined (a user's law runs as fast as a built-in one) and caches it on disk
+like any other module. The generated file's name is a hash of the template, of the kernel
+modules of usvlos and of the source of the module that declares the law and the vessel,
+so an edit of any of them makes a new loop; a law declared in ``__main__`` or a notebook is
+compiled in each process (it has no module file to hash).
+
+Nothing here branches on the kind of law or vessel: the layout of the log (:data:`COLUMNS`,
+plus the law's states), of the status array (:data:`STATUS`) and of the law's parameter
+record all come from declarations.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import sys
+import tempfile
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba.core import types as _nbtypes
+from numba.extending import overload
+
+from usvlos import _jit_cache
+from usvlos.guidance.law import GuidanceLaw
+
+__all__ = ["COLUMNS", "STATUS", "log_columns", "engine", "resolve", "LawCompileError"]
+
+#: the quantities the loop can log, in kernel order (each law adds its states after them)
+COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "y_e", "e_v",
+           "gamma_p", "kappa", "psi_d", "chi_d", "U_d", "tau_u", "tau_r", "r_d", "n1_cmd",
+           "n2_cmd", "U", "beta_c")
+#: the per-run status columns: step at which the path's end was reached (-1: not), step at
+#: which the state became non-finite (-1: never), number of log rows written, step at which
+#: the law returned a non-finite heading (-1: never)
+STATUS = ("end_step", "fail_step", "rows", "law_step")
+
+
+def log_columns(law_cls):
+    """Every column a run of ``law_cls`` can log: :data:`COLUMNS` and the law's states."""
+    return COLUMNS + tuple(law_cls.states)
+
+
+class LawCompileError(ValueError):
+    """A guidance law's declared functions could not be compiled into the loop."""
+
+
+def _heading_outputs(h, y_e):
+    """``heading``'s result as ``(psi_d, chi_d, e_v)``: a float h means ``(h, h, y_e)``."""
+    if isinstance(h, tuple):
+        return h[0], h[1], h[2]
+    return h, h, y_e
+
+
+@overload(_heading_outputs)
+def _heading_outputs_nb(h, y_e):
+    if isinstance(h, _nbtypes.Number):
+        return lambda h, y_e: (float(h), float(h), y_e)
+    if isinstance(h, _nbtypes.BaseTuple) and len(h) == 3:
+        return lambda h, y_e: (float(h[0]), float(h[1]), float(h[2]))
+    raise numba.core.errors.TypingError(
+        f"heading must return a float psi_d or a tuple (psi_d, chi_d, e_v); it returns {h}")
+
+
+def _rate_tuple(r):
+    return r if isinstance(r, tuple) else (r,)
+
+
+@overload(_rate_tuple)
+def _rate_tuple_nb(r):
+    if isinstance(r, _nbtypes.Number):
+        return lambda r: (float(r),)
+    if isinstance(r, _nbtypes.BaseTuple):
+        return lambda r: r
+    raise numba.core.errors.TypingError(f"rates must return a float or a tuple; it returns {r}")
+
+
+# The loop. Lines '#@NAME' are replaced by the generated code of the law (same indentation).
+_TEMPLATE = '''
+@numba.njit(cache=CACHE, error_model="numpy")
+def _rk4(vp, s, n1c, n2c, cn, ce, d0, d1, d2, psi_d, h):
+    """One classical Runge-Kutta step of the vessel state ``s`` (in place), inputs held."""
+    psi, u, v, r, n1, n2 = s[2], s[3], s[4], s[5], s[6], s[7]
+    h2 = 0.5 * h
+    a = _vessel_derivatives(vp, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+    b = _vessel_derivatives(vp, psi + h2 * a[2], u + h2 * a[3], v + h2 * a[4], r + h2 * a[5],
+                            n1 + h2 * a[6], n2 + h2 * a[7], n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+    c = _vessel_derivatives(vp, psi + h2 * b[2], u + h2 * b[3], v + h2 * b[4], r + h2 * b[5],
+                            n1 + h2 * b[6], n2 + h2 * b[7], n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+    d = _vessel_derivatives(vp, psi + h * c[2], u + h * c[3], v + h * c[4], r + h * c[5],
+                            n1 + h * c[6], n2 + h * c[7], n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+    for j in range(8):
+        s[j] += h / 6.0 * (a[j] + 2.0 * b[j] + 2.0 * c[j] + d[j])
+
+
+@numba.njit(cache=CACHE, error_model="numpy")
+def _run_one(i, vessel_params, controller_params, segments, closed, path_length, back, ahead,
+             law_params, speed_mode, speed_params, initial_states, initial_s, current,
+             disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
+             log_index, log, status):
+    vp = vessel_params
+    cp = controller_params
+    spg = steps_per_update
+    s = initial_states[i].copy()
+    cs = np.zeros(N_CONTROLLER_STATE)
+    vals = np.zeros(N_VALUES)
+    tg = dt * spg
+    kc = current.shape[1]
+    kd = disturbance.shape[1]
+    kn = noise.shape[1]
+    ncol = log_index.shape[0]
+    s_prev = initial_s[i]
+    i_prev = 0
+    first = True
+    if not math.isnan(s_prev):
+        i_prev = _point_at(segments, closed, path_length, s_prev)[4]
+        first = False
+#@LAW_INIT
+    n1c = 0.0
+    n2c = 0.0
+    tau_u = 0.0
+    tau_r = 0.0
+    r_d = 0.0
+    psi_d = s[2]
+    chi_d = s[2]
+    U_d = 0.0
+    e_v = 0.0
+    sp = xp = yp = gp = kap = ye = 0.0
+    U = beta_c = 0.0
+    row = 0
+    status[i, ST_END] = -1
+    status[i, ST_FAIL] = -1
+    status[i, ST_LAW] = -1
+    for k in range(nsteps + 1):
+        done = False
+        if k % spg == 0:
+            g = k // spg
+            gn = g if g < kn else kn - 1
+            xm = s[0] + noise[i, gn, 0]
+            ym = s[1] + noise[i, gn, 1]
+            psim = s[2] + noise[i, gn, 2]
+            if first:
+                sp, xp, yp, gp, kap, ye, i_prev = _project_global(segments, closed, path_length,
+                                                                  xm, ym)
+                first = False
+            else:
+                sp, xp, yp, gp, kap, ye, i_prev = _project_window(
+                    segments, closed, path_length, xm, ym, s_prev, i_prev, back, ahead)
+            s_prev = sp
+            if stop_at_end and (not closed) and sp >= path_length:
+                done = True
+            U = math.hypot(s[3], s[4])
+            beta_c = math.atan2(s[4], s[3]) if U > 1e-9 else 0.0
+            inputs = _Inputs(k * dt, gp, ye, kap, sp, U, beta_c, xm, ym, xp, yp, tg)
+#@LAW_UPDATE
+            if not math.isfinite(psi_d):
+                status[i, ST_LAW] = k
+                status[i, ST_FAIL] = k
+                break
+            if speed_mode == SPEED_CONSTANT:
+                U_d = speed_params[i, 0]
+            else:
+                chi_err = psim + beta_c - chi_d
+                chi_err = (chi_err + math.pi) % (2.0 * math.pi) - math.pi
+                if speed_mode == SPEED_LENES:
+                    U_d = _lenes_speed_law(ye, chi_err, speed_params[i, 0], speed_params[i, 1],
+                                           speed_params[i, 2], speed_params[i, 3])
+                else:
+                    U_d = _speed_law(ye, chi_err, speed_params[i, 0], speed_params[i, 1],
+                                     speed_params[i, 2], speed_params[i, 3])
+            gi = g if g < kc else kc - 1
+            n1c, n2c, tau_u, tau_r, r_d = _vessel_actuate(vp, cp, cs, s, psi_d, U_d, psim,
+                                                          U * kap, current[i, gi, 0],
+                                                          current[i, gi, 1], tg)
+        if k % log_every == 0 or done:
+            vals[C_t] = k * dt
+            for j in range(8):
+                vals[C_x + j] = s[j]
+            vals[C_s] = sp
+            vals[C_x_p] = xp
+            vals[C_y_p] = yp
+            vals[C_y_e] = ye
+            vals[C_e_v] = e_v
+            vals[C_gamma_p] = gp
+            vals[C_kappa] = kap
+            vals[C_psi_d] = psi_d
+            vals[C_chi_d] = chi_d
+            vals[C_U_d] = U_d
+            vals[C_tau_u] = tau_u
+            vals[C_tau_r] = tau_r
+            vals[C_r_d] = r_d
+            vals[C_n1_cmd] = n1c
+            vals[C_n2_cmd] = n2c
+            vals[C_U] = U
+            vals[C_beta_c] = beta_c
+#@LAW_LOG
+            if row < log.shape[2]:
+                for j in range(ncol):
+                    log[i, j, row] = vals[log_index[j]]
+                row += 1
+        if done:
+            status[i, ST_END] = k
+            break
+        if k == nsteps:
+            break
+        # environment at the start of the step, held over the step
+        g = k // spg
+        gi = g if g < kc else kc - 1
+        if kc > 1 and g + 1 < kc:
+            w = (k - g * spg) / spg
+            cn = (1.0 - w) * current[i, gi, 0] + w * current[i, gi + 1, 0]
+            ce = (1.0 - w) * current[i, gi, 1] + w * current[i, gi + 1, 1]
+        else:
+            cn = current[i, gi, 0]
+            ce = current[i, gi, 1]
+        gd = g if g < kd else kd - 1
+        _rk4(vp, s, n1c, n2c, cn, ce, disturbance[i, gd, 0], disturbance[i, gd, 1],
+             disturbance[i, gd, 2], psi_d, dt)
+        finite = True
+        for j in range(8):
+            if not math.isfinite(s[j]):
+                finite = False
+        if not finite:
+            status[i, ST_FAIL] = k + 1
+            break
+        _vessel_after_step(vp, s, psi_d, cn, ce)
+    status[i, ST_ROWS] = row
+
+
+@numba.njit(cache=CACHE, parallel=True, error_model="numpy")
+def run_batch(vessel_params, controller_params, segments, closed, path_length, back, ahead,
+              law_params, speed_mode, speed_params, initial_states, initial_s, current,
+              disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
+              log_index, log, status):
+    for i in numba.prange(initial_states.shape[0]):
+        _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
+                 ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
+                 current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
+                 stop_at_end, log_index, log, status)
+
+
+@numba.njit(cache=CACHE, error_model="numpy")
+def run_serial(vessel_params, controller_params, segments, closed, path_length, back, ahead,
+               law_params, speed_mode, speed_params, initial_states, initial_s, current,
+               disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
+               log_index, log, status):
+    for i in range(initial_states.shape[0]):
+        _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
+                 ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
+                 current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
+                 stop_at_end, log_index, log, status)
+'''
+
+_HEADER = '''# Generated by usvlos._engine from its template for {law} on {vessel}; do not edit.
+import collections
+import math
+
+import numba
+import numpy as np
+
+from usvlos._engine import _heading_outputs, _rate_tuple
+from usvlos.control import N_CONTROLLER_STATE
+from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
+from usvlos.guidance.law import LawInputs as _Inputs
+from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES
+from usvlos.paths import _point_at, _project_global, _project_window
+
+CACHE = {cache}
+{constants}
+_P = collections.namedtuple("_P", {params!r})
+_X = collections.namedtuple("_X", {states!r})
+# the law's functions are compiled into the loop (and cached with it), not cached on their
+# own: their argument types are this module's records
+_law_heading = numba.njit(error_model="numpy")(_LAW.heading)
+{law_functions}
+_vessel_derivatives = _VESSEL.derivatives
+_vessel_actuate = _ACTUATE
+_vessel_after_step = _VESSEL.after_step
+'''
+
+
+def _law_code(cls):
+    """The generated lines of the loop for a law: parameters, states, update, log."""
+    names = cls.parameter_names()
+    switches = set(cls.switches())
+    n_states = len(cls.states)
+    args = ", ".join(f"law_params[i, {j}] != 0.0" if n in switches else f"law_params[i, {j}]"
+                     for j, n in enumerate(names))
+    init = [f"    p = _P({args})"]
+    has_limits = getattr(cls, "limits", None) is not None
+    if has_limits and n_states:
+        init.append("    lims = _law_limits(p)")
+    for j in range(n_states):
+        init.append(f"    x{j} = 0.0")
+        init.append(f"    xl{j} = 0.0")
+        if has_limits:
+            init += [f"    lo{j} = lims[{j}][0]", f"    hi{j} = lims[{j}][1]"]
+        else:
+            init += [f"    lo{j} = -np.inf", f"    hi{j} = np.inf"]
+    state_args = ", ".join(f"x{j}" for j in range(n_states))
+    upd = [f"            xr = _X({state_args})",
+           "            psi_d, chi_d, e_v = _heading_outputs(_law_heading(p, xr, inputs), ye)"]
+    if n_states:
+        upd.append("            rr = _rate_tuple(_law_rates(p, xr, inputs))")
+    for j in range(n_states):
+        upd += [f"            xl{j} = x{j}",
+                f"            x{j} = min(max(x{j} + tg * rr[{j}], lo{j}), hi{j})"]
+    log = [f"            vals[{len(COLUMNS) + j}] = xl{j}" for j in range(n_states)]
+    funcs = []
+    if n_states:
+        funcs.append('_law_rates = numba.njit(error_model="numpy")(_LAW.rates)')
+        if has_limits:
+            funcs.append('_law_limits = numba.njit(error_model="numpy")(_LAW.limits)')
+    return dict(LAW_INIT=init, LAW_UPDATE=upd, LAW_LOG=log), "\n".join(funcs)
+
+
+def _constants(cls):
+    lines = [f"N_VALUES = {len(log_columns(cls))}"]
+    lines += [f"C_{c} = {j}" for j, c in enumerate(COLUMNS)]      # C_u and C_U differ
+    lines += [f"ST_{name.split('_')[0].upper()} = {j}" for j, name in enumerate(STATUS)]
+    return "\n".join(lines)
+
+
+def _source(cls, vessel_cls, cache):
+    blocks, funcs = _law_code(cls)
+    lines = []
+    for line in _TEMPLATE.splitlines():
+        key = line.strip()[2:] if line.strip().startswith("#@") else None
+        lines.extend(blocks[key] if key else [line])
+    header = _HEADER.format(law=cls.__qualname__, vessel=vessel_cls.__qualname__, cache=cache,
+                            constants=_constants(cls), params=cls.parameter_names(),
+                            states=tuple(cls.states), law_functions=funcs)
+    return header + "\n".join(lines) + "\n"
+
+
+def _module_file(obj):
+    """The source file of the module that defines ``obj``, or None (``__main__``, a notebook)."""
+    mod = sys.modules.get(obj.__module__)
+    f = getattr(mod, "__file__", None)
+    if obj.__module__ == "__main__" or f is None or not Path(f).is_file():
+        return None
+    return Path(f)
+
+
+def _check_declaration(cls):
+    if not (isinstance(cls, type) and issubclass(cls, GuidanceLaw)):
+        raise LawCompileError(f"law={cls!r} is not a GuidanceLaw class")
+    for name in ("heading",) + (("rates",) if cls.states else ()):
+        fn = getattr(cls, name, None)
+        if not callable(fn):
+            raise LawCompileError(f"{cls.name}: a law with states {cls.states} must declare "
+                                  f"{name}(p, x, g)" if name == "rates" else
+                                  f"{cls.name}: the law declares no heading(p, x, g)")
+        if not inspect.isfunction(fn):
+            raise LawCompileError(f"{cls.name}.{name} must be a plain function (a "
+                                  "@staticmethod), not {type(fn).__name__}")
+        n = len(inspect.signature(fn).parameters)
+        if n != 3:
+            raise LawCompileError(f"{cls.name}.{name} takes {n} arguments; it must take "
+                                  "(p, x, g): parameters, states, inputs")
+    for name in cls.states:
+        if not str(name).isidentifier():
+            raise LawCompileError(f"{cls.name}: state name {name!r} is not an identifier")
+
+
+_ENGINES = {}
+
+
+def engine(law_cls, vessel_cls):
+    """The compiled loop for a law class and a vessel class (generated and imported once).
+
+    Returns a module with ``run_batch`` (runs over the cores) and ``run_serial``.
+    """
+    key = (law_cls, vessel_cls)
+    mod = _ENGINES.get(key)
+    if mod is not None:
+        return mod
+    _check_declaration(law_cls)
+    files = [_module_file(law_cls), _module_file(vessel_cls)]
+    cache = all(f is not None for f in files)
+    src = _source(law_cls, vessel_cls, cache)
+    h = hashlib.sha256(src.encode())
+    h.update(_jit_cache.kernel_hash().encode())
+    for f in files:
+        if f is not None:
+            h.update(f.read_bytes())
+    digest = h.hexdigest()[:20]
+    name = f"usvlos_engine_{law_cls.__name__.lower()}_{vessel_cls.__name__.lower()}_{digest}"
+    path = _write(name, src) if cache else _write_temp(name, src)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    mod._LAW = law_cls
+    mod._VESSEL = vessel_cls
+    mod._ACTUATE = resolve(vessel_cls.actuation)
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except Exception:
+        sys.modules.pop(name, None)
+        raise
+    _ENGINES[key] = mod
+    return mod
+
+
+def _write(name, src):
+    """Write the generated module into the cache folder once (an unchanged file keeps its
+    time stamp, so numba's on-disk cache of it stays valid)."""
+    for folder in (_jit_cache.generated_folder(), Path(tempfile.gettempdir()) / "usvlos-engines"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            path = folder / f"{name}.py"
+            if not (path.is_file() and path.read_text() == src):
+                tmp = path.with_suffix(f".tmp{id(src)}")
+                tmp.write_text(src)
+                tmp.replace(path)
+            return path
+        except OSError:
+            continue
+    raise OSError("usvlos: no writable folder for the generated simulation loops")
+
+
+def _write_temp(name, src):
+    folder = Path(tempfile.mkdtemp(prefix="usvlos-engine-"))
+    path = folder / f"{name}.py"
+    path.write_text(src)
+    return path
+
+
+def resolve(reference):
+    """The object named by ``"package.module:attribute"`` (a declared reference)."""
+    mod, _, attr = str(reference).partition(":")
+    return getattr(importlib.import_module(mod), attr)
+
+
+def compile_error(law_cls, exc):
+    """A :class:`LawCompileError` that names the law and the reason numba gave."""
+    msg = str(exc).strip().splitlines()
+    reason = next((m for m in msg if m.strip()), type(exc).__name__)
+    return LawCompileError(f"{law_cls.name}: its heading/rates could not be compiled into the "
+                           f"simulation loop ({reason.strip()}); they must be numba-compilable "
+                           "functions of (p, x, g) using math/numpy on floats")
+

@@ -1,0 +1,458 @@
+"""How a guidance law is declared: one frozen dataclass, and that declaration is all there is.
+
+A law is a frozen dataclass whose fields are its parameters (declared with :func:`param`,
+which also states their allowed range), plus
+
+- ``states``: the names of its internal states (``()`` for a memoryless law);
+- ``heading(p, x, g)``: the desired heading ``psi_d``, or the triple ``(psi_d, chi_d, e_v)``
+  (the course over ground the law asks for, used by the speed law, and the error it
+  regulates, logged as ``e_v``; by default ``chi_d = psi_d`` and ``e_v = y_e``);
+- ``rates(p, x, g)`` (laws with states): the time derivatives of the states, a float for a
+  single state or a tuple;
+- optionally ``limits(p)``: a ``(lo, hi)`` pair per state; the state is kept in it after
+  each update (the projection of ALOS, ``|beta_hat| <= beta_max``);
+- optionally ``validate(self)``: checks that involve several parameters.
+
+``heading``, ``rates`` and ``limits`` are plain functions written with ``math`` / ``numpy``
+scalars. numba compiles them into the simulation loop (:mod:`usvlos._engine`), so a user's law
+runs at the speed of the built-in ones, which are declared the same way
+(:mod:`usvlos.guidance.laws`). They read three small records:
+
+``p``
+    the law's parameters for this run (a named tuple of its fields: ``p.delta`` ...);
+``x``
+    its states now (a named tuple of ``states``: ``x.beta_hat`` ...);
+``g``
+    a :class:`LawInputs`: what a law may read at a guidance update.
+
+The simulator evaluates ``heading`` and ``rates`` at each guidance update with the states
+before the update, then advances the states by explicit Euler over the guidance period
+(``x + dt * rate``, then ``limits``), as the boat's 10 Hz loop does.
+
+Registering a law by name (for scenario files, the command line and :func:`make_law`) is one
+line: :func:`register`. A law need not be registered to be simulated.
+
+Examples
+--------
+>>> import math
+>>> from dataclasses import dataclass
+>>> @dataclass(frozen=True, eq=False)
+... class HalfLOS(GuidanceLaw):
+...     '''LOS that corrects half the cross-track angle.'''
+...     delta: float = param(5.0, low=0.0, low_open=True, doc="lookahead, m")
+...     @staticmethod
+...     def heading(p, x, g):
+...         return g.gamma_p - 0.5 * math.atan(g.y_e / p.delta)
+>>> law = HalfLOS(delta=4.0)
+>>> print(f"{law.state().update(gamma_p=0.0, kappa=0.0, y_e=4.0, U=1.5, dt=0.1):.4f}")
+-0.3927
+>>> HalfLOS(delta=-1.0)
+Traceback (most recent call last):
+...
+ValueError: delta=-1.0 must be > 0 (HalfLOS)
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import numbers
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from usvlos._validate import as_batch
+
+__all__ = ["GuidanceLaw", "LawInputs", "LawState", "param", "register", "LAWS", "make_law",
+           "law_class"]
+
+
+class LawInputs(NamedTuple):
+    """What a law may read at a guidance update (``g`` in ``heading(p, x, g)``).
+
+    Attributes
+    ----------
+    t : float
+        Time, s.
+    gamma_p : float
+        Path-tangential angle at the projection point, rad (NED, from north towards east).
+    y_e : float
+        Cross-track error, m (``> 0``: the vessel is to starboard of the path).
+    kappa : float
+        Signed path curvature at the projection point, 1/m (``> 0``: a starboard turn).
+    s : float
+        Arc length of the projection point, m.
+    U : float
+        Ground speed of the vessel, m/s.
+    beta_c : float
+        Crab angle over ground ``atan2(v, u)``, rad (0 at rest).
+    x, y : float
+        Measured position of the vessel (with sensor noise), m.
+    x_p, y_p : float
+        The projection point, m.
+    dt : float
+        The guidance period, s (the step of the states' Euler update).
+    """
+
+    t: float
+    gamma_p: float
+    y_e: float
+    kappa: float
+    s: float
+    U: float
+    beta_c: float
+    x: float
+    y: float
+    x_p: float
+    y_p: float
+    dt: float
+
+
+def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=""):
+    """A law parameter: its default, its allowed interval and a one-line description.
+
+    Parameters
+    ----------
+    default : float or bool
+        Default value. A ``bool`` default makes the parameter a switch (``True`` /
+        ``False`` only; 1.0 / 0.0 in the parameter matrix).
+    low, high : float, optional
+        Bounds of the allowed interval (None: unbounded).
+    low_open, high_open : bool
+        Whether the bounds are excluded.
+    doc : str
+        What the parameter means, with its unit.
+
+    Examples
+    --------
+    >>> from dataclasses import fields
+    >>> @dataclass(frozen=True, eq=False)
+    ... class P(GuidanceLaw):
+    ...     k: float = param(1.0, low=0.0, doc="gain, 1/m")
+    ...     @staticmethod
+    ...     def heading(p, x, g):
+    ...         return g.gamma_p
+    >>> fields(P)[0].metadata["low"]
+    0.0
+    """
+    meta = dict(low=low, high=high, low_open=low_open, high_open=high_open, doc=doc,
+                switch=isinstance(default, bool))
+    return field(default=default, metadata=meta)
+
+
+def _interval(meta):
+    lo, hi = meta.get("low"), meta.get("high")
+    if lo is None and hi is None:
+        return "be any finite number"
+    if hi is None:
+        return f"be {'>' if meta['low_open'] else '>='} {lo:g}"
+    if lo is None:
+        return f"be {'<' if meta['high_open'] else '<='} {hi:g}"
+    return (f"lie in {'(' if meta['low_open'] else '['}{lo}, {hi}"
+            f"{')' if meta['high_open'] else ']'}")
+
+
+def _show(a):
+    if a.ndim == 0:
+        return repr(a.item())
+    return np.array2string(a.ravel()[:8], separator=", ") + (" ..." if a.size > 8 else "")
+
+
+def _coerce(law, name, value, meta):
+    """A parameter value as a float or a 1-D float array, refusing what is not a number.
+
+    Every message names the parameter, the value and what is allowed, then the law."""
+    if meta.get("switch"):
+        # True/False, or exactly 1/0 (a parameter matrix or table stores switches as 1.0/0.0);
+        # anything else (2, 0.5, "yes") is refused
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if isinstance(value, (str, bytes)) or value is None:
+            raise ValueError(f"{name}={value!r} must be True or False ({law})")
+        a = np.asarray(value)
+        if a.dtype != object and a.ndim <= 1 and a.size and (
+                a.dtype == bool or (np.issubdtype(a.dtype, np.number)
+                                    and np.all((a == 0) | (a == 1)))):
+            return bool(a) if a.ndim == 0 else a.astype(bool)
+        raise ValueError(f"{name}={value!r} must be True or False (or 1/0, or a 1-D array of "
+                         f"them) ({law})")
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        raise ValueError(f"{name}={value!r} must be a real number or a 1-D array of them, not "
+                         f"{type(value).__name__} ({law})")
+    if isinstance(value, numbers.Real):
+        a = np.asarray(float(value))
+    else:
+        a = np.asarray(value)
+        if a.dtype == object or not (np.issubdtype(a.dtype, np.integer)
+                                     or np.issubdtype(a.dtype, np.floating)):
+            raise ValueError(f"{name}={value!r} must be a real number or a 1-D array of real "
+                             f"numbers, not an array of dtype {a.dtype} ({law})")
+        a = a.astype(float)
+    if a.ndim > 1:
+        raise ValueError(f"{name} has shape {a.shape}; a law parameter is a scalar or a 1-D "
+                         f"array (one value per run) ({law})")
+    if a.ndim == 1 and a.size == 0:
+        raise ValueError(f"{name} is an empty array; give a scalar or one value per run ({law})")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}={_show(a)} must be finite (no NaN or infinity) ({law})")
+    lo, hi = meta.get("low"), meta.get("high")
+    bad = np.zeros(a.shape, dtype=bool)
+    if lo is not None:
+        bad |= (a <= lo) if meta.get("low_open") else (a < lo)
+    if hi is not None:
+        bad |= (a >= hi) if meta.get("high_open") else (a > hi)
+    if np.any(bad):
+        shown = _show(a[bad] if a.ndim else a)
+        raise ValueError(f"{name}={shown} must {_interval(meta)} ({law})")
+    return float(a) if a.ndim == 0 else a.copy()
+
+
+class GuidanceLaw:
+    """Base of every guidance law (see the module docstring for the declaration).
+
+    Subclasses are frozen dataclasses; the base supplies validation, batches (any parameter
+    may be a 1-D array of length N: N runs), the parameter matrix read by the simulator and
+    the single-run object :meth:`state`.
+    """
+
+    #: the names of the law's states
+    states = ()
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        cls.name = cls.__dict__.get("name", cls.__name__)
+
+    def __post_init__(self):
+        if not is_dataclass(self):
+            raise TypeError(f"{type(self).__name__} must be a frozen dataclass")
+        for f in fields(self):
+            meta = f.metadata
+            if meta.get("switch") is None:       # a plain field: infer a switch from the default
+                meta = dict(meta, switch=isinstance(f.default, bool)
+                            if f.default is not MISSING else False)
+            object.__setattr__(self, f.name, _coerce(self.name, f.name, getattr(self, f.name),
+                                                     meta))
+        sizes = {f.name: np.size(getattr(self, f.name)) for f in fields(self)
+                 if np.ndim(getattr(self, f.name)) == 1}
+        if len(set(sizes.values())) > 1:
+            raise ValueError(f"{self.name}: array parameters have different lengths {sizes}")
+        self.validate()
+
+    def validate(self):
+        """Checks that involve several parameters (override; the default checks nothing)."""
+
+    @classmethod
+    def parameter_names(cls):
+        """The names of the parameters, in the order of the parameter matrix columns."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def switches(cls):
+        """The names of the True/False parameters."""
+        return tuple(f.name for f in fields(cls)
+                     if f.metadata.get("switch", isinstance(f.default, bool)))
+
+    @property
+    def batch_size(self):
+        """Length of the array parameters, or None when every parameter is a scalar."""
+        for f in fields(self):
+            if np.ndim(getattr(self, f.name)) == 1:
+                return int(np.size(getattr(self, f.name)))
+        return None
+
+    def matrix(self, n):
+        """Parameters broadcast to an ``(n, len(parameter_names()))`` float array."""
+        names = self.parameter_names()
+        P = np.zeros((n, len(names)))
+        for j, name in enumerate(names):
+            P[:, j] = as_batch(name, getattr(self, name), n)
+        return P
+
+    def params(self):
+        """The parameters as a dict (values may be arrays)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def check_path(self, path):
+        """Raise ValueError if the law cannot be used on ``path`` (default: any path is fine)."""
+
+    def state(self):
+        """A :class:`LawState`: the law as an object that holds its state (one run)."""
+        if self.batch_size not in (None, 1):
+            raise ValueError(f"state() needs scalar parameters; {self.name} has a batch of "
+                             f"{self.batch_size}")
+        return LawState(self)
+
+    def __eq__(self, other):
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
+                   for f in fields(self))
+
+    __hash__ = None
+
+
+def records(cls):
+    """The named-tuple types of a law's parameter and state records, made once per class."""
+    rec = cls.__dict__.get("_records")
+    if rec is None:
+        params = collections.namedtuple(f"{cls.__name__}Params", cls.parameter_names())
+        states = collections.namedtuple(f"{cls.__name__}States", cls.states)
+        rec = (params, states)
+        cls._records = rec
+    return rec
+
+
+def parameter_record(law, row):
+    """The parameter record ``p`` of one run (switches as bools)."""
+    params, _ = records(type(law))
+    sw = set(type(law).switches())
+    return params(*[bool(v) if n in sw else float(v)
+                    for n, v in zip(type(law).parameter_names(), row)])
+
+
+def _as_outputs(h, y_e):
+    """``heading``'s result as ``(psi_d, chi_d, e_v)`` (Python form of the engine's helper)."""
+    if isinstance(h, tuple):
+        if len(h) != 3:
+            raise ValueError(f"heading returned a tuple of {len(h)}; return psi_d or "
+                             "(psi_d, chi_d, e_v)")
+        return float(h[0]), float(h[1]), float(h[2])
+    return float(h), float(h), float(y_e)
+
+
+class LawState:
+    """A guidance law with its internal states, one run (the law as an object, filterpy style).
+
+    It evaluates the law's own declared functions in plain Python, the same functions and the
+    same update order as the simulator (which compiles them).
+
+    Examples
+    --------
+    >>> from usvlos.guidance import ALOS
+    >>> law = ALOS(delta=10.0, gamma=0.001).state()
+    >>> for _ in range(10):
+    ...     psi_d = law.update(gamma_p=0.0, kappa=0.0, y_e=2.0, U=1.5, dt=0.1)
+    >>> print(f"beta_hat = {law.beta_hat:.6f} rad, psi_d = {psi_d:.4f} rad")
+    beta_hat = 0.001961 rad, psi_d = -0.1992 rad
+    """
+
+    def __init__(self, law):
+        self.law = law
+        cls = type(law)
+        self._p = parameter_record(law, law.matrix(1)[0])
+        self._States = records(cls)[1]
+        self._x = [0.0] * len(cls.states)
+        lim = getattr(cls, "limits", None)
+        self._limits = (tuple(tuple(map(float, b)) for b in lim(self._p)) if lim is not None
+                        else ((-math.inf, math.inf),) * len(cls.states))
+        self.e_v = 0.0
+        self.chi_d = 0.0
+
+    def __getattr__(self, name):
+        states = type(self.__dict__.get("law")).states if "law" in self.__dict__ else ()
+        if name in states:
+            return float(self._x[states.index(name)])
+        raise AttributeError(name)
+
+    def reset(self, **states):
+        """Set states by name (the others to 0)."""
+        names = type(self.law).states
+        unknown = set(states) - set(names)
+        if unknown:
+            raise ValueError(f"{self.law.name} has no states {sorted(unknown)}; its states are "
+                             f"{list(names)}")
+        self._x = [float(states.get(n, 0.0)) for n in names]
+
+    def update(self, gamma_p, kappa, y_e, U, dt, beta_c=0.0, x=0.0, y=0.0, x_p=0.0, y_p=0.0,
+               s=0.0, t=0.0):
+        """Desired heading now; then the states advance by ``dt`` (explicit Euler)."""
+        cls = type(self.law)
+        g = LawInputs(float(t), float(gamma_p), float(y_e), float(kappa), float(s), float(U),
+                      float(beta_c), float(x), float(y), float(x_p), float(y_p), float(dt))
+        xs = self._States(*self._x)
+        psi_d, self.chi_d, self.e_v = _as_outputs(cls.heading(self._p, xs, g), g.y_e)
+        if cls.states:
+            r = cls.rates(self._p, xs, g)
+            r = r if isinstance(r, tuple) else (r,)
+            self._x = [min(max(v + g.dt * float(rj), lo), hi)
+                       for v, rj, (lo, hi) in zip(self._x, r, self._limits)]
+        return psi_d
+
+
+#: the registered laws, by lower-case name
+LAWS = {}
+
+
+def register(cls, name=None):
+    """Register a law class under ``name`` (default: its ``name``, case-insensitive).
+
+    One line makes a law known to :func:`make_law`, scenario files (``[laws.<name>]``) and
+    the command line (``--law <name>``). Returns the class, so it also works as a decorator.
+
+    Examples
+    --------
+    >>> from usvlos.guidance import LOS
+    >>> register(LOS) is LOS
+    True
+    """
+    if not (isinstance(cls, type) and issubclass(cls, GuidanceLaw) and is_dataclass(cls)):
+        raise ValueError(f"register({cls!r}): a law is a dataclass subclass of GuidanceLaw")
+    key = str(name or cls.name).lower()
+    old = LAWS.get(key)
+    if old is not None and old is not cls and (old.__module__, old.__qualname__) != (
+            cls.__module__, cls.__qualname__):
+        raise ValueError(f"a law named {key!r} is already registered ({old.__module__}."
+                         f"{old.__qualname__}); choose another name")
+    LAWS[key] = cls
+    return cls
+
+
+def law_class(name):
+    """A law class from a registered name or from ``"package.module:ClassName"``.
+
+    Examples
+    --------
+    >>> law_class("vfalos").__name__
+    'VFALOS'
+    >>> law_class("usvlos.guidance.laws:ALOS").__name__
+    'ALOS'
+    """
+    text = str(name)
+    if ":" in text:
+        import importlib
+
+        mod, _, qual = text.partition(":")
+        try:
+            obj = importlib.import_module(mod)
+        except ImportError as e:
+            raise ValueError(f"law={text!r}: cannot import module {mod!r} ({e})") from None
+        for part in qual.split("."):
+            obj = getattr(obj, part, None)
+            if obj is None:
+                raise ValueError(f"law={text!r}: module {mod!r} has no {qual!r}")
+        if not (isinstance(obj, type) and issubclass(obj, GuidanceLaw)):
+            raise ValueError(f"law={text!r} is not a GuidanceLaw class")
+        return obj
+    try:
+        return LAWS[text.lower()]
+    except KeyError:
+        raise ValueError(f"law={name!r} is not known; choose one of {sorted(LAWS)} or give "
+                         "'package.module:ClassName'") from None
+
+
+def make_law(name, **params):
+    """Build a law from its (case-insensitive) registered name or ``"module:Class"``.
+
+    Examples
+    --------
+    >>> make_law("vfalos", delta=4.0).delta
+    4.0
+    """
+    cls = law_class(name)
+    known = set(cls.parameter_names())
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ValueError(f"{cls.name} has no parameters {unknown}; its parameters are "
+                         f"{list(cls.parameter_names())}")
+    return cls(**params)

@@ -554,11 +554,22 @@ def test_end_flag_only_at_end():
 @given(st.one_of(lines(), filleted(), sharp()), unit, unit, unit)
 def test_large_window_equals_global(path, u, v, frac):
     x, y = _qpoint(path, u, v)
-    g = _project_global(path.segments, False, path.length, x, y)
-    w = _project_window(path.segments, False, path.length, x, y, frac * path.length,
+    sp = frac * path.length
+    w = _project_window(path.segments, False, path.length, x, y, sp,
                         -1, 2 * path.length, 2 * path.length)
-    assert math.hypot(x - w[1], y - w[2]) == pytest.approx(math.hypot(x - g[1], y - g[2]), abs=1e-9)
-    assert w[0] == pytest.approx(g[0], abs=1e-6 * path.length)
+    # a sharp corner at or behind s_prev latches: the window starts there
+    i0 = P._find_segment(path.segments, sp)
+    lo = path.segments[i0, S0] if P._sharp_start(path.segments, False, i0) else 0.0
+    if lo == 0.0:
+        g = _project_global(path.segments, False, path.length, x, y)
+        assert w[0] == pytest.approx(g[0], abs=1e-6 * path.length)
+        dmin = math.hypot(x - g[1], y - g[2])
+    else:
+        ss = np.linspace(lo, path.length, 20001)
+        xs, ys, _, _, _ = path.point_at(ss)
+        dmin = np.min(np.hypot(xs - x, ys - y))
+        assert w[0] >= lo
+    assert math.hypot(x - w[1], y - w[2]) == pytest.approx(dmin, abs=1e-6 * (1 + dmin))
 
 
 @PROPS
@@ -579,6 +590,48 @@ def test_window_result_is_closest_in_window(path, u, v, frac, back, ahead):
     xs, ys, _, _, _ = path.point_at(np.mod(ss, path.length) if path.closed else ss)
     dmin = np.min(np.hypot(xs - x, ys - y))
     assert math.hypot(x - xp, y - yp) <= dmin + 1e-6
+
+
+@pytest.mark.parametrize("turn_deg", [90.0, 150.0, 160.0, 170.0, 179.0, 180.0])
+def test_track_past_a_sharp_corner_keeps_the_outgoing_leg(turn_deg):
+    # a vessel that overshoots a sharp corner by 8 m, loops round to port and comes back
+    # between the legs: once on the outgoing leg the projection never falls back
+    t = math.radians(turn_deg)
+    out = np.array([math.cos(t), math.sin(t)])
+    wp = Waypoints([(0, 0), (50, 0), (50 + 60 * out[0], 60 * out[1])])
+    a = np.linspace(0.0, 2 * math.pi, 400)
+    loop = np.c_[58.0 + 6.0 * np.sin(a), -6.0 + 6.0 * np.cos(a)]      # a circle past the corner
+    back = np.c_[np.linspace(58.0, 45.0, 50), np.linspace(0.0, 1.0, 50)]
+    track = np.vstack([np.c_[np.linspace(0.0, 58.0, 300), np.zeros(300)], loop, back])
+    p = wp.project(track[:, 0], track[:, 1])
+    k = int(np.argmax(p.s >= 50.0))                                    # first on the corner
+    assert np.all(p.segment[k:] == 1)
+    assert np.all(p.s[k:] >= 50.0)
+    np.testing.assert_allclose(p.gamma_p[k:], ssa(t), atol=1e-12)
+
+
+@pytest.mark.parametrize("turn_deg", [150.0, 160.0, 180.0])
+@pytest.mark.parametrize("law", ["tlos", "alos", "vfalos"])
+def test_otter_completes_a_sharp_corner(turn_deg, law):
+    # issue 11: at 150 deg and more every law stayed at s = 50 for ever
+    import usvlos as ul
+    t = math.radians(turn_deg)
+    wp = Waypoints([(0, 0), (50, 0), (50 + 60 * math.cos(t), 60 * math.sin(t))])
+    res = ul.simulate(ul.vessels.Otter(), wp, ul.guidance.make_law(law), duration=200.0,
+                      speed=1.5)
+    end = res.end_time[0]
+    assert 70.0 < end < 100.0                 # 110 m at 1.5 m/s is 73 s, plus the turn
+    assert np.nanmax(np.abs(res["y_e"])) < 6.0
+    assert np.nanmax(res["s"]) == pytest.approx(wp.length)
+
+
+def test_two_row_open_path_tie_prefers_the_outgoing_row():
+    # the tie rule at a junction: the row after, never the first row of an open path
+    wp = Waypoints([(0, 0), (50, 0), (0, 1)])
+    r = _project_window(wp.segments, False, wp.length, 51.0, 0.0, 50.0, 1, 5.0, 5.0)
+    assert r[6] == 1 and r[0] == 50.0
+    r = _project_window(wp.segments, False, wp.length, 51.0, 0.0, 49.0, 0, 5.0, 5.0)
+    assert r[6] == 1 and r[0] == 50.0
 
 
 def test_window_cost_does_not_grow_with_path_size():

@@ -89,6 +89,9 @@ _TWO_PI = 2.0 * np.pi
 _ANGLE_EPS = 1e-12
 # Heading changes within this of pi (rad) are treated as reversals (cusps).
 _REVERSAL_EPS = 1e-9
+# A tangent jump above this (rad) between two rows is a sharp corner: the tracking
+# projection never moves back past it once it has reached it (see _project_window).
+_CORNER_EPS = 1e-9
 # Relative tolerance for "the fillets exactly use up the leg".
 _FIT_RTOL = 1e-9
 
@@ -288,7 +291,7 @@ def _point_at(segments, closed, length, s):
 
 
 @numba.njit(cache=True)
-def _better(n, d2, s, i, best_d2, best_s, best_i):
+def _better(n, closed, d2, s, i, best_d2, best_s, best_i):
     """Is the candidate (squared distance ``d2`` at arc length ``s`` on row ``i``) better than
     the best so far?
 
@@ -306,7 +309,8 @@ def _better(n, d2, s, i, best_d2, best_s, best_i):
     if d2 > best_d2 + tol:
         return False
     if abs(s - best_s) <= 1e-9 * (1.0 + abs(s)):
-        return i == (best_i + 1) % n
+        # the row after best_i; on a closed path row 0 follows the last row
+        return i == best_i + 1 or (closed and i == 0 and best_i == n - 1)
     return s < best_s
 
 
@@ -333,7 +337,7 @@ def _project_global(segments, closed, length, x, y):
                 s = length
         else:
             s = segments[i, S0] + t
-        if _better(n, d2, s, i, best_d2, best_s, best_i):
+        if _better(n, closed, d2, s, i, best_d2, best_s, best_i):
             best_d2 = d2
             best_s = s
             best_i = i
@@ -346,7 +350,7 @@ def _project_global(segments, closed, length, x, y):
 
 
 @numba.njit(cache=True)
-def _window_candidate(segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t):
+def _window_candidate(segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t):
     """Closest point of row ``i`` (global arc lengths ``[gs, ge]``) within the window
     ``[a, b]``; returns the better of it and the best so far (see :func:`_better`)."""
     lo = a if a > gs else gs
@@ -359,9 +363,23 @@ def _window_candidate(segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, 
             s = hi
         else:
             s = gs + t
-        if _better(segments.shape[0], d2, s, i, best_d2, best_s, best_i):
+        if _better(segments.shape[0], closed, d2, s, i, best_d2, best_s, best_i):
             return d2, s, i, t
     return best_d2, best_s, best_i, best_t
+
+
+@numba.njit(cache=True)
+def _sharp_start(segments, closed, i):
+    """Does row ``i`` start at a sharp corner (a tangent jump of more than
+    ``_CORNER_EPS`` rad from the row before it)?"""
+    n = segments.shape[0]
+    if i == 0:
+        if not closed or n == 1:
+            return False
+        j = n - 1
+    else:
+        j = i - 1
+    return abs(_ssa1(segments[i, G0] - segments[j, G1])) > _CORNER_EPS
 
 
 @numba.njit(cache=True)
@@ -374,6 +392,11 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
     lap is never skipped or repeated.  Only the rows that overlap the window are
     visited, walking forwards and backwards from ``i_prev`` (a hint: if it does
     not contain ``s_prev`` it is found by binary search).  Ties: smallest ``s``.
+    Sharp corners latch: when ``s_prev`` lies on a row that starts at a sharp corner
+    (a tangent jump, :func:`_sharp_start`), the window starts at that corner, so a
+    vessel that has reached the outgoing leg keeps it while it turns, whatever the
+    corner angle (up to a full reversal); without the latch a vessel overshooting a
+    corner of 150 deg or more falls back onto the incoming leg and circles for ever.
 
     Returns
     -------
@@ -417,6 +440,12 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
     if (i0 < 0 or i0 >= n or segments[i0, S0] > s_loc
             or segments[i0, S0] + segments[i0, LEN] < s_loc):
         i0 = _find_segment(segments, s_loc)
+    # a sharp corner once passed is never passed back: the window starts at it (the
+    # vessel that overshoots a corner turns onto the outgoing leg, whatever the angle)
+    if _sharp_start(segments, closed, i0):
+        corner = lap * length + segments[i0, S0]
+        if a < corner:
+            a = corner
 
     best_d2 = np.inf
     best_s = 0.0
@@ -434,7 +463,7 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
         if not closed and i == n - 1:
             ge = length
         best_d2, best_s, best_i, best_t = _window_candidate(
-            segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
+            segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
         i += 1
         if i >= n:
             if not closed:
@@ -455,7 +484,7 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
         if ge < a:
             break
         best_d2, best_s, best_i, best_t = _window_candidate(
-            segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
+            segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
         i -= 1
         if i < 0:
             if not closed:

@@ -3,9 +3,11 @@ the value and what is allowed. Nothing is clamped or changed."""
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
-__all__ = ["check_finite", "check_positive", "check_nonnegative", "check_range", "as_batch"]
+__all__ = ["as_real_array", "check_finite", "check_positive", "check_nonnegative", "check_range", "as_batch"]
 
 
 def _show(value):
@@ -16,12 +18,69 @@ def _show(value):
     return np.array2string(bad[:8], separator=", ") + (" ..." if bad.size > 8 else "")
 
 
-def check_finite(name, value):
-    """Raise ValueError unless every element of ``value`` is a finite real number."""
+def _kind(value):
+    """What a value that is not a real number is, for the message (None if it is one)."""
+    if value is None:
+        return "None"
+    if isinstance(value, (bool, np.bool_)):
+        return "a bool"
+    if isinstance(value, (str, bytes)):
+        return "a string"
+    if isinstance(value, numbers.Real):
+        return None
+    if isinstance(value, numbers.Number):
+        return f"a {type(value).__name__}"
+    return None
+
+
+def as_real_array(name, value):
+    """``value`` as a float array, refusing what is not a real number: booleans, strings,
+    None, complex numbers, empty or ragged sequences, dicts (each named in the message).
+
+    numpy would turn ``True`` into 1.0 and ``"0.05"`` into 0.05; a parameter given so is
+    a mistake (a flag in the wrong place, a quoted number in a file), never a number.
+
+    Examples
+    --------
+    >>> as_real_array("k", [1, 2.5]).tolist()
+    [1.0, 2.5]
+    >>> as_real_array("k", True)
+    Traceback (most recent call last):
+    ...
+    ValueError: k=True must be a real number, not a bool
+    """
+    what = _kind(value)
+    if what is not None:
+        raise ValueError(f"{name}={value!r} must be a real number, not {what}")
+    if isinstance(value, (dict, set)):
+        raise ValueError(f"{name}={value!r} must be a real number or an array of them")
     try:
-        a = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} must be a real number or a (rectangular) array "
+                         "of them") from None
+    if raw.dtype.kind == "O":
+        for v in raw.ravel():
+            what = _kind(v)
+            if what is not None or not isinstance(v, numbers.Real):
+                raise ValueError(f"{name}={value!r} must hold real numbers only, not "
+                                 f"{what or repr(v)}")
+    elif raw.dtype.kind not in "iuf":
+        kinds = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex numbers"}
+        raise ValueError(f"{name}={value!r} must hold real numbers, not "
+                         f"{kinds.get(raw.dtype.kind, raw.dtype.name)}")
+    if raw.size == 0:
+        raise ValueError(f"{name}={value!r} is empty; a number or a non-empty array is required")
+    try:
+        return raw.astype(float)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r} must be a real number") from None
+
+
+def check_finite(name, value):
+    """Raise ValueError unless every element of ``value`` is a finite real number (not a
+    bool, a string or None; not empty)."""
+    a = as_real_array(name, value)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name}={_show(value)} must be finite (no NaN or infinity)")
     return a
@@ -56,7 +115,7 @@ def check_range(name, value, lo, hi, *, lo_open=False, hi_open=False):
 
 def as_batch(name, value, n):
     """Broadcast a scalar or a 1-D array of length ``n`` to a float array of length ``n``."""
-    a = np.asarray(value, dtype=float)
+    a = as_real_array(name, value)
     if a.ndim == 0:
         return np.full(n, float(a))
     if a.ndim != 1 or a.shape[0] != n:

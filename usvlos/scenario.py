@@ -7,6 +7,8 @@ noise), the initial state and the seeds. :func:`usvlos.simulate` runs a law on i
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -17,11 +19,52 @@ from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
 from usvlos.vessels import Kinematic, Vessel3DOF
 
-__all__ = ["Scenario", "INITIAL_KEYS"]
+__all__ = ["Scenario", "INITIAL_KEYS", "ENVELOPE_FACTOR", "SEED_LIMIT"]
 
 #: the entries of ``Scenario.initial``: the vessel state and ``s``, the arc length from
 #: which the projection starts
 INITIAL_KEYS = ("x", "y", "psi", "u", "v", "r", "n1", "n2", "s")
+
+#: initial ``|u|``, ``|v|`` may be at most this times ``vessel.max_speed`` and ``|r|`` this
+#: times ``vessel.max_yaw_rate`` (a vessel pushed or spun faster than it can go by itself:
+#: beyond that the model is outside the data it was fitted to and the step may blow up)
+ENVELOPE_FACTOR = 1.5
+
+#: seeds are integers in ``[0, SEED_LIMIT)``: they are stored as int64 and fed to
+#: ``numpy.random.SeedSequence``
+SEED_LIMIT = 2 ** 63
+
+# relative tolerance of "a whole number of steps"
+_WHOLE_RTOL = 1e-9
+
+
+def _whole(ratio):
+    """Is ``ratio`` (>= 1) a whole number, to rounding?"""
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= _WHOLE_RTOL * max(1.0, ratio)
+
+
+def _scalar_positive(name, value):
+    """A finite number > 0 (a scalar: not a bool, string, list or array)."""
+    a = check_positive(name, value)
+    if a.ndim != 0:
+        raise ValueError(f"{name}={value!r} must be a single number, not an array")
+    return float(a)
+
+
+def _check_seed(seed):
+    """Seeds: an integer or a 1-D array of integers in [0, SEED_LIMIT)."""
+    msg = (f"seed={seed!r} must be an integer in [0, 2**63) or a 1-D array of them")
+    if isinstance(seed, (bool, np.bool_, str, bytes)) or seed is None:
+        raise ValueError(msg)
+    try:
+        raw = np.asarray(seed)
+    except (TypeError, ValueError):
+        raise ValueError(msg) from None
+    if raw.ndim > 1 or raw.size == 0:
+        raise ValueError(msg)
+    for v in raw.ravel().tolist():             # Python ints: exact, whatever the dtype
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 0 <= v < SEED_LIMIT:
+            raise ValueError(msg + f" (got {v!r})")
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,13 +76,21 @@ class Scenario:
     vessel : Vessel3DOF or Kinematic
     path : a path of :mod:`usvlos.paths`
     duration, dt : float
-        Simulated time and integration step, s.
+        Simulated time and integration step, s. ``dt`` is at most ``vessel.max_dt`` (the
+        largest stable RK4 step of the vessel's dynamics); ``duration`` is a whole multiple
+        of ``dt`` and of the logging period and covers at least one guidance period (two
+        guidance updates). Nothing is rounded: other values are refused with the nearest
+        allowed ones.
     speed : float, array or SpeedLaw
-        Desired speed (constant, per run) or a speed law.
+        Desired speed (constant, per run) or a speed law. Refused when above the vessel's
+        top speed ``vessel.max_speed`` (for a speed law: its ``peak``); the kinematic model
+        has none.
     current : Current, optional
     initial : dict, optional
         Initial state entries among ``x, y, psi, u, v, r, n1, n2`` and ``s`` (the arc length
         from which the projection starts following the path; default: the closest point).
+        ``|u|`` and ``|v|`` are at most :data:`ENVELOPE_FACTOR` times ``vessel.max_speed``,
+        ``|r|`` at most that times ``vessel.max_yaw_rate``.
     guidance_rate : float
         Rate of the guidance and control loop, Hz; ``1 / (guidance_rate dt)`` must be a whole
         number of integration steps.
@@ -48,7 +99,7 @@ class Scenario:
     disturbance : Disturbance, optional
     noise : SensorNoise, optional
     seed : int or array of int
-        Seed of the random elements. One integer gives every run of a batch the same
+        Seed of the random elements, integers in ``[0, 2**63)``. One integer gives every run of a batch the same
         realisation (common random numbers: fair comparisons of parameters); an array gives
         one seed per run.
     log_rate : float, optional
@@ -56,7 +107,7 @@ class Scenario:
     stop_at_end : bool
         Stop a run when it reaches the end of an open path.
     search_window : (float, float)
-        How far back and ahead (m of arc length) the projection may move per update.
+        How far back and ahead (m of arc length) the projection may move per update (> 0).
     """
 
     vessel: object
@@ -81,41 +132,104 @@ class Scenario:
                              "a Kinematic model")
         if not hasattr(self.path, "segments"):
             raise ValueError(f"path={self.path!r} must be a path of usvlos.paths")
-        check_positive("dt", self.dt)
-        check_positive("duration", self.duration)
-        check_positive("guidance_rate", self.guidance_rate)
-        if self.duration < self.dt:
-            raise ValueError(f"duration={self.duration!r} must be at least one step dt={self.dt!r}")
-        spg = 1.0 / (self.guidance_rate * self.dt)
-        if abs(spg - round(spg)) > 1e-9 * spg or round(spg) < 1:
+        dt = _scalar_positive("dt", self.dt)
+        duration = _scalar_positive("duration", self.duration)
+        rate = _scalar_positive("guidance_rate", self.guidance_rate)
+        max_dt = self.vessel.max_dt
+        if dt > max_dt:
+            raise ValueError(f"dt={self.dt!r} s is too large for the vessel's dynamics: its "
+                             f"fastest mode needs dt <= {max_dt:.6g} s (vessel.max_dt) for a "
+                             "stable RK4 step")
+        spg = 1.0 / (rate * dt)
+        if not _whole(spg):
             raise ValueError(f"guidance_rate={self.guidance_rate!r} Hz is not a whole number of "
                              f"steps dt={self.dt!r} s (1/(rate dt) = {spg:.6g}); choose dt that "
                              "divides the guidance period")
+        period = round(spg) * dt
         if self.log_rate is not None:
-            check_positive("log_rate", self.log_rate)
-            le = 1.0 / (self.log_rate * self.dt)
-            if abs(le - round(le)) > 1e-9 * le or round(le) < 1:
+            log_rate = _scalar_positive("log_rate", self.log_rate)
+            le = 1.0 / (log_rate * dt)
+            if not _whole(le):
                 raise ValueError(f"log_rate={self.log_rate!r} Hz is not a whole number of "
-                                 f"steps dt={self.dt!r} s")
+                                 f"steps dt={self.dt!r} s (1/(rate dt) = {le:.6g})")
+            log_period = round(le) * dt
+        else:
+            log_period = period
+        for name, step in (("dt", dt), ("the logging period", log_period)):
+            ratio = duration / step
+            if not _whole(ratio):
+                lo = math.floor(ratio) * step
+                hi = math.ceil(ratio) * step
+                nearest = f"{hi:.10g} s" if lo <= 0 else f"{lo:.10g} s or {hi:.10g} s"
+                raise ValueError(f"duration={self.duration!r} s is not a whole multiple of "
+                                 f"{name} ({step:.10g} s); the nearest allowed durations are "
+                                 f"{nearest}")
+        if duration < period * (1.0 - 1e-9):
+            raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
+                             f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "
+                             "run would have a single guidance update; at least two are needed")
         for name, cls in (("current", Current), ("disturbance", Disturbance),
                           ("noise", SensorNoise), ("controller", ControllerParams)):
             v = getattr(self, name)
             if v is not None and not isinstance(v, cls):
                 raise ValueError(f"{name}={v!r} must be a {cls.__name__} or None")
-        if not isinstance(self.speed, SpeedLaw):
-            check_positive("speed", self.speed)
+        self._check_speed()
+        self._check_initial()
+        _check_seed(self.seed)
+        sw = self.search_window
+        if (isinstance(sw, (str, bytes, dict)) or not hasattr(sw, "__len__")
+                or len(sw) != 2):
+            raise ValueError(f"search_window={sw!r} must be a pair (back, ahead) of distances "
+                             "> 0 m along the path")
+        for name, v in zip(("back", "ahead"), sw):
+            _scalar_positive(f"search_window {name}", v)
+        if not isinstance(self.stop_at_end, (bool, np.bool_)):
+            raise ValueError(f"stop_at_end={self.stop_at_end!r} must be True or False")
+
+    def _check_speed(self):
+        vmax = self.vessel.max_speed
+        if isinstance(self.speed, SpeedLaw):
+            peak, what = self.speed.peak, "the speed law's peak"
+        else:
+            sp = check_positive("speed", self.speed)
+            if sp.ndim > 1:
+                raise ValueError(f"speed has shape {sp.shape}; give a number or a 1-D array "
+                                 "of one speed per run")
+            peak, what = float(sp.max()), "speed"
+        if vmax is not None and peak > vmax:
+            raise ValueError(f"{what} {peak:.6g} m/s is above the vessel's top speed "
+                             f"{vmax:.6g} m/s (vessel.max_speed); the vessel cannot reach it")
+
+    def _check_initial(self):
+        if not isinstance(self.initial, dict):
+            raise ValueError(f"initial={self.initial!r} must be a dict of initial-state "
+                             f"entries among {list(INITIAL_KEYS)}")
         unknown = set(self.initial) - set(INITIAL_KEYS)
         if unknown:
-            raise ValueError(f"initial has unknown entries {sorted(unknown)}; allowed: "
+            raise ValueError(f"initial has unknown entries {sorted(unknown, key=str)}; allowed: "
                              f"{list(INITIAL_KEYS)}")
+        vmax = self.vessel.max_speed
+        rmax = self.vessel.max_yaw_rate
         for key, v in self.initial.items():
-            check_finite(f"initial[{key!r}]", v)
-        seeds = np.asarray(self.seed)
-        if seeds.ndim > 1 or not np.issubdtype(seeds.dtype, np.integer) or np.any(seeds < 0):
-            raise ValueError(f"seed={self.seed!r} must be a non-negative integer or a 1-D "
-                             "array of them")
-        back, ahead = self.search_window
-        check_positive("search_window", [back, ahead])
+            a = check_finite(f"initial[{key!r}]", v)
+            if a.ndim > 1:
+                raise ValueError(f"initial[{key!r}] has shape {a.shape}; give a number or a 1-D "
+                                 "array of one value per run")
+            limit = None
+            if key in ("u", "v") and vmax is not None:
+                limit, unit, what = ENVELOPE_FACTOR * vmax, "m/s", "vessel.max_speed"
+            elif key == "r":
+                limit, unit, what = ENVELOPE_FACTOR * rmax, "rad/s", "vessel.max_yaw_rate"
+            if limit is not None and np.any(np.abs(a) > limit):
+                bad = float(a[np.abs(a) > limit].ravel()[0])
+                raise ValueError(f"initial[{key!r}]={bad!r} {unit} is outside the vessel's "
+                                 f"envelope: |{key}| <= {ENVELOPE_FACTOR} x {what} = "
+                                 f"{limit:.4g} {unit}")
+            if key == "s":
+                plen = self.path.length
+                if np.any(a < 0) or (not self.path.closed and np.any(a > plen)):
+                    raise ValueError(f"initial['s']={v!r} must lie in [0, path length "
+                                     f"{plen:.6g}] m")
 
     @property
     def steps_per_update(self):

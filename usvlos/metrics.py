@@ -6,6 +6,9 @@ per run. Integrals use the trapezoidal rule on the logged samples.
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 import pandas as pd
 
@@ -34,6 +37,43 @@ def _trapz(t, f, mask):
     return (_weights(t, mask) * np.where(mask, f, 0.0)).sum(axis=-1)
 
 
+def _check_eps(eps):
+    """The settling band: a finite real number > 0 (m)."""
+    if (isinstance(eps, (bool, np.bool_)) or not isinstance(eps, numbers.Real)
+            or not math.isfinite(eps) or eps <= 0):
+        raise ValueError(f"eps={eps!r} must be a finite settling band > 0 m")
+    return float(eps)
+
+
+def _check_t_start(t_start, t):
+    """None, or a time inside the logged samples: ``t_first <= t_start < t_last`` (of the
+    longest run). A window that starts after every run has ended would give NaN metrics; one
+    that starts before the first sample is the whole run under another name."""
+    if t_start is None:
+        return None
+    if (isinstance(t_start, (bool, np.bool_)) or not isinstance(t_start, numbers.Real)
+            or not math.isfinite(t_start)):
+        raise ValueError(f"t_start={t_start!r} must be None or a finite time in s")
+    tf = t[np.isfinite(t)]
+    if tf.size == 0:
+        return float(t_start)
+    lo, hi = float(tf.min()), float(tf.max())
+    if not lo - 1e-9 <= t_start < hi:
+        raise ValueError(f"t_start={t_start!r} s must lie in [{lo:.6g}, {hi:.6g}) s, the time "
+                         "span of the samples (the metrics window would be empty or start "
+                         "before the first sample)")
+    return float(t_start)
+
+
+def _check_shapes(t, y, what="y_e"):
+    t = np.atleast_2d(np.asarray(t, dtype=float))
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    if t.shape != y.shape:
+        raise ValueError(f"t has shape {t.shape} and {what} has shape {y.shape}; they must be "
+                         "the same (N, T)")
+    return t, y
+
+
 def _window(t, y, t_start):
     m = _valid(t, y)
     if t_start is not None:
@@ -50,11 +90,13 @@ def iae(t, y, t_start=None):
     >>> print(f"{iae(t, np.ones_like(t))[0]:.3f}")
     1.000
     """
+    t_start = _check_t_start(t_start, np.asarray(t, dtype=float))
     return _trapz(t, np.abs(y), _window(t, y, t_start))
 
 
 def ise(t, y, t_start=None):
     """Integral of squared error, ``int y^2 dt``."""
+    t_start = _check_t_start(t_start, np.asarray(t, dtype=float))
     return _trapz(t, y * y, _window(t, y, t_start))
 
 
@@ -67,6 +109,7 @@ def itae(t, y, t_start=None):
     >>> print(f"{itae(t, np.ones_like(t))[0]:.3f}")
     2.000
     """
+    t_start = _check_t_start(t_start, np.asarray(t, dtype=float))
     m = _window(t, y, t_start)
     t0 = np.min(np.where(m, t, np.inf), axis=-1, keepdims=True)
     return _trapz(t, np.where(m, t - t0, 0.0) * np.abs(y), m)
@@ -74,6 +117,7 @@ def itae(t, y, t_start=None):
 
 def rms(t, y, t_start=None):
     """Root mean square over the window (time-weighted)."""
+    t_start = _check_t_start(t_start, np.asarray(t, dtype=float))
     m = _window(t, y, t_start)
     dur = _trapz(t, np.ones_like(y), m)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -107,6 +151,7 @@ def settling_time(t, y, eps):
     >>> print(settling_time(t, np.array([[3.0, 1.0, 0.2, 0.6, 0.1, 0.0]]), 0.5)[0])
     4.0
     """
+    eps = _check_eps(eps)
     y = np.asarray(y, dtype=float)
     valid = np.isfinite(y)
     outside = valid & (np.abs(y) >= eps)
@@ -121,6 +166,8 @@ def settling_time(t, y, eps):
 
 def total_variation(x, t=None, t_start=None):
     """Total variation ``sum |x_k+1 - x_k|`` over the valid samples."""
+    if t is not None:
+        t_start = _check_t_start(t_start, np.asarray(t, dtype=float))
     x = np.asarray(x, dtype=float)
     d = np.abs(np.diff(x, axis=-1))
     m = np.isfinite(d)
@@ -144,9 +191,10 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
     n_cmd : (ndarray, ndarray), optional
         Commanded shaft speeds, for their total variation (rad/s, summed over both).
     t_start : float, optional
-        Start of the window of the integral and average metrics.
+        Start of the window of the integral and average metrics, s: within the time span of
+        the samples (``t_first <= t_start < t_last``), else ValueError.
     eps : float
-        Settling band, m.
+        Settling band, m (> 0).
     end_time : ndarray, optional
         Time each run completed the path (NaN: it did not).
 
@@ -157,8 +205,9 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
     >>> print(f"{m['iae'][0]:.3f} {m['settling_time'][0]:.1f}")
     1.001 2.4
     """
-    t = np.atleast_2d(np.asarray(t, dtype=float))
-    y = np.atleast_2d(np.asarray(y_e, dtype=float))
+    t, y = _check_shapes(t, y_e)
+    t_start = _check_t_start(t_start, t)
+    eps = _check_eps(eps)
     n = y.shape[0]
     m = _window(t, y, t_start)
     w = _weights(t, m)

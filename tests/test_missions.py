@@ -3,6 +3,8 @@
 import dataclasses
 import json
 import math
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvlos import missions as M
+from usvlos import missions
 from usvlos.missions import EXAMPLE_DIR, Mission, Skipped, load, to_geodetic, to_ned
 from usvlos.paths import Waypoints
 
@@ -365,7 +368,7 @@ def test_waypoints_other_commands(tmp_path):
         (6, 4, 178, "DO_CHANGE_SPEED"), (8, 6, 177, "DO_JUMP"), (9, 7, 20, "NAV_RETURN_TO_LAUNCH")]
     r = {s.name: s.reason for s in m.skipped}
     assert "without a position" in r["NAV_TAKEOFF"]
-    assert "commands=(16, 19)" in r["NAV_LOITER_TIME"] and "(31.1185, 120.9685)" in r["NAV_LOITER_TIME"]
+    assert "commands=(16, 19, 22)" in r["NAV_LOITER_TIME"] and "(31.1185, 120.9685)" in r["NAV_LOITER_TIME"]
     assert "not a navigation command" in r["DO_CHANGE_SPEED"]
     assert "jump to item 2, 3 time(s)" in r["DO_JUMP"] and "not expanded" in r["DO_JUMP"]
     assert "returns to home" in r["NAV_RETURN_TO_LAUNCH"]
@@ -398,9 +401,9 @@ def test_waypoints_header_errors(tmp_path, text, match):
     ([ROWS[0], wp_row(2, 120.968, 31.119)], r"line 4: .*latitude 120\.968 .*swapped"),
     ([ROWS[0]], r"m\.waypoints' line 3: only one point; a path needs at least 2; skipped: \[\(2, 'HOME'\)\]"),
     ([], r"m\.waypoints' lines 1-2: no points"),
-    ([ROWS[0], wp_row(2, 31.118, 120.968)], r"lines 3 and 4: consecutive points at the same position"),
+    ([ROWS[0], wp_row(2, 31.118, 120.968)], r"lines 3-4: all 2 points are at the same position"),
     ([ROWS[0], wp_row(2, 31.118, 120.968, cmd=178, frame=2), wp_row(3, 31.118, 120.968)],
-     r"lines 3 and 5: consecutive points"),
+     r"lines 3-5: all 2 points are at the same position"),
     ([ROWS[0], wp_row(3, 31.119, 120.968)], r"line 4: INDEX 3 where 2 is expected"),
     ([ROWS[0], wp_row(2, 31.119, 120.968, frame=1)], r"line 4: .*frame 1 \(LOCAL_NED\)"),
     ([ROWS[0], wp_row(2, 0, 0)], r"line 4: .*latitude 0, longitude 0.*current position"),
@@ -411,8 +414,12 @@ def test_waypoints_row_errors(tmp_path, rows, match):
 
 
 def test_waypoints_home(tmp_path):
-    with pytest.raises(ValueError, match=r"line 2: INDEX 0 is the home position .* command 22"):
-        load(wpl(tmp_path, *ROWS, home=wp_row(0, 31.118, 120.968, cmd=22)))
+    # slot 0 is home whatever its command: a takeoff (22) or command 0 there is home too
+    for cmd in (22, 0):
+        m = load(wpl(tmp_path, *ROWS, home=wp_row(0, 31.1175, 120.968, cmd=cmd)))
+        assert m.home == (31.1175, 120.968) and m.lines.tolist() == [3, 4, 5]
+        assert (m.skipped[0].line, m.skipped[0].command, m.skipped[0].name) == (2, cmd, "HOME")
+        assert f"item 0 has command {cmd}" in m.skipped[0].reason
     with pytest.raises(ValueError, match=r"line 2: home latitude 95\.0 is outside"):
         load(wpl(tmp_path, *ROWS, home=wp_row(0, 95.0, 120.968)))
     unset = wpl(tmp_path, *ROWS, home=wp_row(0, 0, 0, frame=0))
@@ -488,7 +495,14 @@ def test_plan_errors(tmp_path):
         load(f)
     with pytest.raises(ValueError, match=r"params .* a list of 7 values"):
         load(plan(tmp_path, [simple(16, 31.1, 120.9), {"type": "SimpleItem", "command": 16, "frame": 3,
+                                                        "params": [0, 0, 0, 0, 31.2]}]))
+    with pytest.raises(ValueError, match=r"has a coordinate but neither \"params\" nor \['param1'"):
+        load(plan(tmp_path, [simple(16, 31.1, 120.9), {"type": "SimpleItem", "command": 16, "frame": 3,
                                                         "coordinate": [31.2, 120.9, 0]}]))
+    with pytest.raises(ValueError, match=r"coordinate \[31.2, 120.9\]; \[lat, lon, alt\] is expected"):
+        load(plan(tmp_path, [simple(16, 31.1, 120.9), {"type": "SimpleItem", "command": 16, "frame": 3,
+                                                        "coordinate": [31.2, 120.9],
+                                                        "params": [0, 0, 0, 0]}]))
     with pytest.raises(ValueError, match=r"plannedHomePosition\" is 'here'"):
         load(plan(tmp_path, [simple(16, 31.1, 120.9)], home="here"))
     with pytest.raises(ValueError, match=r"line 10: mission.items\[0\] \(survey\) has no \"Items\" list"):
@@ -545,7 +559,7 @@ def test_csv_blank_lines_and_delimiter(tmp_path):
     ("lat,lon\n31.1,120.9\n-90.5,120.9\n", {}, r"line 3: position latitude -90\.5 is outside"),
     ("lat,lon\n31.1,120.9\n", {}, r"line 2: only one point"),
     ("lat,lon\n", {}, r"lines 1-1: no points"),
-    ("lat,lon\n31.1,120.9\n31.1,120.9\n", {}, r"lines 2 and 3: consecutive points at the same position"),
+    ("lat,lon\n31.1,120.9\n31.1,120.9\n", {}, r"lines 2-3: all 2 points are at the same position"),
 ])
 def test_csv_errors(tmp_path, text, kw, match):
     with pytest.raises(ValueError, match=match):
@@ -637,3 +651,85 @@ def test_skipped_record():
     s = Skipped(3, 2, 178, "DO_CHANGE_SPEED", "x")
     assert s.line == 3 and s._fields == ("line", "index", "command", "name", "reason")
     assert set(M.__all__) >= {"load", "Mission", "Skipped", "to_ned", "to_geodetic"}
+
+
+# ----------------------------------------------------------------------------
+# real-world layouts (fixtures modelled on PX4 / ArduPilot / QGroundControl files)
+# ----------------------------------------------------------------------------
+FIX = Path(__file__).parent / "fixtures" / "missions"
+
+
+def test_repeated_points_are_merged_and_listed():
+    # a waypoint saved twice with a DO_CHANGE_SPEED between, then one saved twice in a row
+    m = load(FIX / "repeats.waypoints")
+    assert m.lines.tolist() == [3, 4, 7, 9]              # the takeoff position is a point
+    rep = [s for s in m.skipped if s.name == "REPEAT"]
+    assert [(s.line, s.index, s.command) for s in rep] == [(6, 4, 16), (8, 6, 16)]
+    assert "repeats the point of line 4 (0 cm away" in rep[0].reason
+    assert "repeats the point of line 7" in rep[1].reason
+    names = [s.name for s in m.skipped]
+    assert names == ["HOME", "DO_CHANGE_SPEED", "REPEAT", "REPEAT", "NAV_RETURN_TO_LAUNCH"]
+    # the legs: 89 m north from the takeoff point, 82 m east, 89 m south (about)
+    legs = np.hypot(*np.diff(m.points, axis=0).T)
+    np.testing.assert_allclose(legs, [88.7, 81.8, 88.7], rtol=0.01)
+
+
+def test_nearly_repeated_point_is_merged_beyond_the_tolerance_it_is_kept(tmp_path):
+    d = missions.MERGE_DISTANCE
+    lat2 = 31.119 + 0.6 * d / 111_000                    # 0.6 d north of point 2
+    m = load(wpl(tmp_path, ROWS[0], ROWS[1], wp_row(3, lat2, 120.968), ROWS[2].replace("3\t", "4\t", 1)))
+    assert m.lines.tolist() == [3, 4, 6] and m.skipped[-1].name == "REPEAT"
+    lat2 = 31.119 + 2.0 * d / 111_000                    # 2 d: a real (short) leg
+    m = load(wpl(tmp_path, ROWS[0], ROWS[1], wp_row(3, lat2, 120.968), ROWS[2].replace("3\t", "4\t", 1)))
+    assert m.lines.tolist() == [3, 4, 5, 6]
+
+
+def test_takeoff_in_slot_0_is_home():
+    m = load(FIX / "takeoff_first.waypoints")
+    assert m.home == (47.3977419, 8.5455938)
+    assert m.skipped[0].command == 22 and m.skipped[0].name == "HOME"
+    assert m.points.shape == (3, 2) and m.lines.tolist() == [3, 4, 5]
+
+
+def test_comments_and_command_0_home():
+    m = load(FIX / "comments_cmd0.waypoints")
+    assert m.home == (52.17, 4.42) and m.skipped[0].command == 0
+    assert m.lines.tolist() == [5, 7, 8]                  # comment lines counted, not read
+    np.testing.assert_allclose(m.points[1], [0.0, 68.4], atol=0.2)   # 0.001 deg lon at 52.17 N
+
+
+@pytest.mark.parametrize("name", ["old_v1.plan", "old_v2.plan"])
+def test_older_plan_layouts(name):
+    m = load(FIX / name)
+    assert m.home == (47.3977, 8.5456)
+    assert m.points.shape == ((2, 2) if name == "old_v1.plan" else (3, 2))
+    np.testing.assert_allclose(m.points[1], [55.6, 0.0], atol=0.2)   # 0.0005 deg of latitude
+    if name == "old_v1.plan":
+        assert [s.name for s in m.skipped] == ["HOME", "DO_CHANGE_SPEED"]
+
+
+def test_unknown_plan_version_warns(tmp_path):
+    doc = json.loads((FIX / "old_v2.plan").read_text())
+    doc["version"] = 7
+    f = write(tmp_path, "v7.plan", json.dumps(doc, indent=4))
+    with pytest.warns(UserWarning, match=r"v7\.plan' line 1: the plan has version 7; usvlos reads versions \[1\]"):
+        load(f)
+    doc["version"] = 1
+    doc["mission"]["version"] = 3
+    f = write(tmp_path, "m3.plan", json.dumps(doc, indent=4))
+    with pytest.warns(UserWarning, match=r"its mission has version 3"):
+        load(f)
+
+
+def test_large_mission_warns_with_the_flat_frame_error(tmp_path):
+    # 0 -> 1.8 deg north (200 km): the tangent plane is off by R asin(r/R) - r there
+    f = wpl(tmp_path, wp_row(1, 30.0, 120.0), wp_row(2, 30.9, 120.0), wp_row(3, 31.8, 120.0))
+    with pytest.warns(UserWarning, match=r"line 5: this mission reaches 19\d\.\d km from the origin .* "
+                                         r"by up to 3\d\.\d+ m"):
+        m = load(f)
+    r = float(np.hypot(*m.points[-1]))
+    err, k = missions.flat_frame_error(m.points[:, 0], m.points[:, 1])
+    assert k == 2 and err == pytest.approx(r ** 3 / (6 * missions.WGS84_A ** 2), rel=1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                    # a lake-sized mission: no warning
+        load(missions.EXAMPLE_DIR / "lake.waypoints")

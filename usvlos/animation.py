@@ -4,12 +4,67 @@ cross-track error trace growing beside it. GIF through Pillow; MP4 where ffmpeg 
 
 from __future__ import annotations
 
+import math
+import numbers
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["animate", "hull_outline", "has_ffmpeg"]
+__all__ = ["animate", "hull_outline", "has_ffmpeg", "check_options", "frame_count",
+           "MAX_FPS", "MAX_FRAMES"]
+
+#: the highest frame rate accepted, frames per second
+MAX_FPS = 60
+#: the most frames an animation may have (about a minute to render at 100 dpi); a longer
+#: one is refused with its frame count before anything is simulated or drawn
+MAX_FRAMES = 3000
+
+
+def frame_count(duration, fps, speedup):
+    """Frames of an animation of ``duration`` simulated seconds: ``duration fps / speedup + 1``.
+
+    Examples
+    --------
+    >>> frame_count(400.0, 10, 10.0)
+    401
+    """
+    return int(math.floor(duration * fps / speedup + 1e-9)) + 1
+
+
+def check_options(out, fps, speedup, duration=None):
+    """Refuse an output file, frame rate or speed-up that :func:`animate` cannot honour, before
+    the work starts: the format (.gif, or .mp4 with ffmpeg), ``1 <= fps <= MAX_FPS``, a finite
+    ``speedup > 0`` and, given the simulated ``duration``, at most :data:`MAX_FRAMES` frames.
+
+    Examples
+    --------
+    >>> check_options("run.gif", 10, 10.0, duration=400.0)
+    >>> check_options("run.gif", 10, 1e-6, duration=400.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: speedup=1e-06 with fps=10 gives 4000000001 frames for 400 s; at most 3000 are allowed (raise speedup to at least 1.334 or lower fps)
+    """
+    out = Path(out)
+    fmt = out.suffix.lower()
+    if not str(out) or fmt not in (".gif", ".mp4"):
+        raise ValueError(f"out={str(out)!r}: the animation format must be .gif or .mp4")
+    if fmt == ".mp4" and not has_ffmpeg():
+        raise ValueError(f"out={str(out)!r}: MP4 needs ffmpeg, which is not on the PATH; "
+                         "write a .gif instead")
+    if (isinstance(fps, (bool, np.bool_)) or not isinstance(fps, numbers.Integral)
+            or not 1 <= fps <= MAX_FPS):
+        raise ValueError(f"fps={fps!r} must be a whole number in [1, {MAX_FPS}]")
+    if (isinstance(speedup, (bool, np.bool_)) or not isinstance(speedup, numbers.Real)
+            or not math.isfinite(speedup) or not speedup > 0):
+        raise ValueError(f"speedup={speedup!r} must be a finite number > 0 (simulated s per s)")
+    if duration is not None:
+        n = frame_count(duration, fps, speedup)
+        if n > MAX_FRAMES:
+            need = duration * fps / (MAX_FRAMES - 1)
+            raise ValueError(f"speedup={speedup!r} with fps={fps!r} gives {n} frames for "
+                             f"{duration:g} s; at most {MAX_FRAMES} are allowed (raise speedup "
+                             f"to at least {math.ceil(need * 1000) / 1000:g} or lower fps)")
 
 
 def has_ffmpeg():
@@ -44,9 +99,10 @@ def animate(results, out, fps=10, speedup=10.0, length=None):
     out : str or Path
         Output file; ``.gif`` (Pillow) or ``.mp4`` (needs ffmpeg).
     fps : int
-        Frames per second of the output.
+        Frames per second of the output, 1 to :data:`MAX_FPS`.
     speedup : float
-        Simulated seconds per second of animation.
+        Simulated seconds per second of animation; at most :data:`MAX_FRAMES` frames in all
+        (see :func:`check_options`).
     length : float, optional
         Hull length drawn, m (default: the vessel's, or 2 m).
 
@@ -68,19 +124,12 @@ def animate(results, out, fps=10, speedup=10.0, length=None):
         raise ValueError("results is empty: nothing to animate")
     out = Path(out)
     fmt = out.suffix.lower()
-    if fmt not in (".gif", ".mp4"):
-        raise ValueError(f"out={str(out)!r}: the animation format must be .gif or .mp4")
-    if fmt == ".mp4" and not has_ffmpeg():
-        raise ValueError(f"out={str(out)!r}: MP4 needs ffmpeg, which is not on the PATH; "
-                         "write a .gif instead")
-    if not (isinstance(fps, int) and fps >= 1):
-        raise ValueError(f"fps={fps!r} must be a whole number >= 1")
-    if not speedup > 0:
-        raise ValueError(f"speedup={speedup!r} must be > 0")
+    check_options(out, fps, speedup)
     runs = {k: r.run(0) for k, r in results.items()}
     first = next(iter(results.values()))
     hull = length or getattr(first.scenario.vessel, "length", 2.0)
     t_end = max(d["t"].iloc[-1] for d in runs.values())
+    check_options(out, fps, speedup, duration=t_end)
     frames = np.arange(0.0, t_end + 1e-9, speedup / fps)
     with plotting.style():
         fig, (ax, ay) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.2),

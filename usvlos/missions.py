@@ -15,16 +15,21 @@ Formats (chosen by the file's extension, or by ``format=``)
     The QGroundControl / Mission Planner plain-text mission: line 1 is ``QGC WPL 110``,
     then one mission item per line, 12 tab- (or blank-) separated columns ``INDEX
     CURRENT_WP COORD_FRAME COMMAND PARAM1 PARAM2 PARAM3 PARAM4 LATITUDE LONGITUDE
-    ALTITUDE AUTOCONTINUE``.  INDEX must count up by one from 0.  The item with INDEX 0
-    is the *home* position (ArduPilot keeps home in mission slot 0; Mission Planner and
-    QGroundControl write it there): it is not a waypoint -- an ArduPilot Rover drives from
+    ALTITUDE AUTOCONTINUE``.  INDEX must count up by one from 0.  Lines starting with
+    ``#`` are comments (skipped, as MAVProxy does).  The item with INDEX 0 is the *home*
+    position whatever its command (ArduPilot keeps home in mission slot 0; Mission Planner
+    and QGroundControl write it there as a NAV_WAYPOINT, some tools as command 0 or as the
+    first takeoff): it is not a waypoint -- an ArduPilot Rover drives from
     wherever it is to the first waypoint -- so it is listed in ``skipped`` and kept as
     ``Mission.home``; ``include_home=True`` makes it the first point.
 ``.plan`` (``format="plan"``)
     A QGroundControl plan (JSON, ``"fileType": "Plan"``).  ``mission.plannedHomePosition``
     ``[lat, lon, alt]`` is the home position (handled as above).  ``mission.items``:
     a ``SimpleItem`` has ``command``, ``frame`` and ``params`` (7 values, latitude and
-    longitude in ``params[4:6]``).  A ``ComplexItem`` of ``complexItemType`` ``"survey"``
+    longitude in ``params[4:6]``; QGroundControl's older layouts, a ``coordinate``
+    ``[lat, lon, alt]`` with 4 ``params`` or ``param1`` .. ``param4``, are read too).
+    A plan or mission ``version`` other than :data:`PLAN_VERSIONS` /
+    :data:`PLAN_MISSION_VERSIONS` is read with a warning.  A ``ComplexItem`` of ``complexItemType`` ``"survey"``
     or ``"CorridorScan"`` contributes, with ``survey="items"`` (default), the mission
     items QGroundControl generated for it and uploads to the vehicle
     (``TransectStyleComplexItem.Items``, including turn-around points) -- read like
@@ -47,8 +52,11 @@ Formats (chosen by the file's extension, or by ``format=``)
 
 Mission items (``.waypoints`` and ``.plan``)
 --------------------------------------------
-Only ``MAV_CMD_NAV_WAYPOINT`` (16) items become points (``commands=`` can name more
-MAV_CMD ids, e.g. ``(16, 82)`` to take spline waypoints as plain corners).  Every other
+Only ``MAV_CMD_NAV_WAYPOINT`` (16) and ``NAV_TAKEOFF`` (22) items with a position become
+points (``commands=`` can name others, e.g. ``(16, 22, 82)`` to take spline waypoints as
+plain corners).  A point that repeats the one before it (closer than
+:data:`MERGE_DISTANCE`, 5 cm; planners save a waypoint twice, often with a DO command
+between) is merged into it and listed in ``skipped`` as ``"REPEAT"``.  Every other
 item is recorded in ``Mission.skipped`` as a :class:`Skipped` (line, mission index,
 command, name, reason); nothing is dropped without a record there:
 
@@ -70,8 +78,8 @@ Errors
 ------
 Bad input raises ValueError naming the file and the 1-based line (the header is line 1):
 wrong or missing header, wrong column count, a non-numeric, NaN or infinite coordinate,
-latitude outside [-90, 90] or longitude outside [-180, 180], fewer than 2 points, two
-consecutive points at the same position (both lines named), an empty file, an unknown
+latitude outside [-90, 90] or longitude outside [-180, 180], fewer than 2 distinct
+points, an empty file, an unknown
 extension, missing CSV columns (the columns found are listed), malformed JSON or XML.  A
 :class:`usvlos.paths.Waypoints` error (a turn radius that does not fit between legs, a
 reversal with a fillet) is re-raised naming the file and the source line of each
@@ -93,7 +101,9 @@ Lake; the error grows like r^2 tan(lat0) / (2 N)); with a spherical Earth
 (R = 6371.0088 km) instead of M and N they are off by 0.29 % of the distance (5.8 m at
 2 km).  These are position errors against ``to_ned``, computed on a 50 m grid and checked
 in ``tests/test_missions.py``.  So a flat-earth conversion is not good to 1 cm over 2 km;
-this module does not use it.
+this module does not use it.  The tangent plane itself misplaces points far from the origin
+(:func:`flat_frame_error`, about ``r^3 / (6 R^2)``: 4 m at 100 km); a mission where this
+exceeds :data:`FLAT_FRAME_WARN` (1 m, beyond about 68 km) loads with a warning that names it.
 
 Example files (``EXAMPLE_DIR``, shipped with the package in ``usvlos/data/missions``)
 --------------------------------------------------------------------
@@ -124,6 +134,7 @@ import json.scanner
 import math
 import os
 import re
+import warnings
 import xml.etree.ElementTree as ET
 import xml.parsers.expat
 from bisect import bisect_left
@@ -139,6 +150,8 @@ from usvlos.paths import Waypoints
 __all__ = [
     "load", "Mission", "Skipped", "to_ned", "to_geodetic",
     "FORMATS", "MAV_CMD", "GLOBAL_FRAMES", "WGS84_A", "WGS84_F", "EXAMPLE_DIR",
+    "MERGE_DISTANCE", "FLAT_FRAME_WARN", "PLAN_VERSIONS", "PLAN_MISSION_VERSIONS",
+    "flat_frame_error",
 ]
 
 #: WGS-84 semi-major axis (m).
@@ -179,6 +192,17 @@ _LOCAL_FRAMES = {1: "LOCAL_NED", 2: "MISSION", 4: "LOCAL_ENU", 7: "LOCAL_OFFSET_
                  8: "BODY_NED", 9: "BODY_OFFSET_NED", 20: "LOCAL_FRD", 21: "LOCAL_FLU"}
 
 _NAV_LAST = 95                              # MAV_CMD_NAV_* ids are 16..95
+
+#: Consecutive points closer than this (m, in the local frame) are one point: the later one
+#: is merged into the earlier and listed in ``Mission.skipped`` (``name="REPEAT"``).  Five
+#: centimetres is a few units of MAVLink's integer position resolution (1e-7 deg, 1.1 cm).
+MERGE_DISTANCE = 0.05
+#: A mission whose local flat (tangent-plane) frame misplaces a point by more than this
+#: (m) is loaded with a warning naming the error (see :func:`flat_frame_error`).
+FLAT_FRAME_WARN = 1.0
+#: The QGroundControl ``.plan`` versions read: the file's ``version`` and its mission's.
+PLAN_VERSIONS = (1,)
+PLAN_MISSION_VERSIONS = (1, 2)
 _WPL_HEADER = "QGC WPL 110"
 _WPL_COLUMNS = ("INDEX", "CURRENT_WP", "COORD_FRAME", "COMMAND", "PARAM1", "PARAM2",
                 "PARAM3", "PARAM4", "LATITUDE", "LONGITUDE", "ALTITUDE", "AUTOCONTINUE")
@@ -592,14 +616,16 @@ class _Parsed:
         self.lat = []
         self.lon = []
         self.lines = []
+        self.items = []           # (mission index, MAV_CMD) of each point, None if none
         self.skipped = []
         self.home = None          # (lat, lon, line, index) or None
         self.nlines = 1
 
-    def add(self, lat, lon, line):
+    def add(self, lat, lon, line, index=None, command=None):
         self.lat.append(lat)
         self.lon.append(lon)
         self.lines.append(line)
+        self.items.append((index, command))
 
 
 def _at(src, line):
@@ -648,10 +674,14 @@ def _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, what, jum
                              "position must be latitude/longitude in a global frame "
                              f"{sorted(GLOBAL_FRAMES)}")
         _check_position(src, line, lat, lon, f"{name}")
+        if not has_pos and cmd == 22:
+            p.skipped.append(Skipped(line, index, cmd, name, "navigation command without a position: takeoff at the current position "
+                                     "(lat = lon = 0), no point to drive to"))
+            return
         if not has_pos:
             raise ValueError(f"{_at(src, line)}: {what} {name} ({cmd}) is at latitude 0, longitude 0, which "
                              "ArduPilot reads as 'the current position'; usvlos cannot place it on the path")
-        p.add(lat, lon, line)
+        p.add(lat, lon, line, index, cmd)
         return
     if cmd == 177:
         target, times = jump if jump is not None else (None, None)
@@ -680,13 +710,14 @@ _HOME_REASON = ("home position, not a waypoint: an ArduPilot Rover drives from w
                 "waypoint (include_home=True makes it the first point)")
 
 
-def _set_home(p, src, line, index, lat, lon):
+def _set_home(p, src, line, index, lat, lon, cmd=16):
     _check_position(src, line, lat, lon, "home")
+    note = "" if cmd == 16 else f" (item 0 has command {cmd}, {_cmd_name(cmd)}; slot 0 is home)"
     if lat == 0.0 and lon == 0.0:
-        p.skipped.append(Skipped(line, index, 16, "HOME", "home position not set (0, 0)"))
+        p.skipped.append(Skipped(line, index, cmd, "HOME", "home position not set (0, 0)" + note))
         return
     p.home = (lat, lon, line, index)
-    p.skipped.append(Skipped(line, index, 16, "HOME", _HOME_REASON))
+    p.skipped.append(Skipped(line, index, cmd, "HOME", _HOME_REASON + note))
 
 
 # ----------------------------------------------------------------------------
@@ -707,8 +738,8 @@ def _read_waypoints(src, text, commands):
         raise ValueError(f"{_at(src, 1)}: header {rows[0][:40]!r}; expected {_WPL_HEADER!r}: {why}")
     expect = 0
     for ln, row in enumerate(rows[1:], start=2):
-        if not row.strip():
-            continue
+        if not row.strip() or row.lstrip().startswith("#"):
+            continue                  # blank and comment lines (as MAVProxy reads them)
         cols = row.split()
         if len(cols) != len(_WPL_COLUMNS):
             raise ValueError(f"{_at(src, ln)}: {len(cols)} columns; a {_WPL_HEADER} line has "
@@ -728,13 +759,13 @@ def _read_waypoints(src, text, commands):
                              "numbered 0, 1, 2, ... in order (0 is home)")
         expect += 1
         if index == 0:
-            if cmd != 16:
-                raise ValueError(f"{_at(src, ln)}: INDEX 0 is the home position and must be a NAV_WAYPOINT "
-                                 f"(16); found command {cmd} ({_cmd_name(cmd)})")
+            # slot 0 is home whatever its command: NAV_WAYPOINT (16) as Mission Planner
+            # writes it, 0 in some generated files, or the first item (often a takeoff)
+            # of files whose planner did not reserve a home slot
             if frame not in GLOBAL_FRAMES:
                 raise ValueError(f"{_at(src, ln)}: the home position has frame {frame}; a global frame "
                                  f"{sorted(GLOBAL_FRAMES)} is required")
-            _set_home(p, src, ln, 0, lat, lon)
+            _set_home(p, src, ln, 0, lat, lon, cmd)
             continue
         _mission_item(p, src, ln, index, cmd, frame, lat, lon, commands, f"item {index}",
                       jump=(vals[4], vals[5]))
@@ -788,6 +819,9 @@ def _plan_simple(p, src, item, where, index, commands):
     cmd = item.get("command")
     frame = item.get("frame")
     params = item.get("params")
+    coord = item.get("coordinate")
+    if coord is not None:
+        params = _old_plan_params(src, item, where, coord, params)
     if isinstance(cmd, bool) or not isinstance(cmd, int):
         raise ValueError(f"{_at(src, line)}: {where} has command {cmd!r}; an integer MAV_CMD id is required")
     if isinstance(frame, bool) or not isinstance(frame, int):
@@ -807,6 +841,33 @@ def _plan_simple(p, src, item, where, index, commands):
                   jump=(_number(params[0]), _number(params[1])))
 
 
+def _old_plan_params(src, item, where, coord, params):
+    """The 7 params of an item of QGroundControl's older plan layouts: ``coordinate``
+    ``[lat, lon, alt]`` with ``params`` of 4 values (mission version 2) or ``param1`` ..
+    ``param4`` (version 1)."""
+    line = getattr(coord, "line", item.line)
+    if not isinstance(coord, list) or len(coord) != 3:
+        raise ValueError(f"{_at(src, line)}: {where} has coordinate {coord!r}; [lat, lon, alt] is "
+                         "expected")
+    if params is None:
+        keys = ("param1", "param2", "param3", "param4")
+        missing = [k for k in keys if k not in item]
+        if missing:
+            raise ValueError(f"{_at(src, item.line)}: {where} has a coordinate but neither "
+                             f"\"params\" nor {missing}")
+        four = [item[k] for k in keys]
+    elif isinstance(params, list) and len(params) == 4:
+        four = list(params)
+    elif isinstance(params, list) and len(params) == 7:
+        return params                 # the current layout, with a leftover coordinate
+    else:
+        raise ValueError(f"{_at(src, getattr(params, 'line', item.line))}: {where} has a coordinate "
+                         f"and params {params!r}; with a coordinate 4 params are expected")
+    out = _JArr(four + list(coord))
+    out.line = getattr(params, "line", line)
+    return out
+
+
 def _read_plan(src, text, commands, survey):
     p = _Parsed("plan")
     p.nlines = max(1, len(text.splitlines()))
@@ -823,10 +884,19 @@ def _read_plan(src, text, commands, survey):
     mission = doc.get("mission")
     if not isinstance(mission, _JObj):
         raise ValueError(f"{_at(src, doc.line)}: the plan has no \"mission\" object")
+    for what, obj, known in (("the plan", doc, PLAN_VERSIONS),
+                             ("its mission", mission, PLAN_MISSION_VERSIONS)):
+        v = obj.get("version")
+        if v not in known or isinstance(v, bool):
+            warnings.warn(f"{_at(src, obj.line)}: {what} has version {v!r}; usvlos reads versions "
+                          f"{list(known)} (the file may mean something else; check the points)",
+                          UserWarning, stacklevel=4)
     items = mission.get("items")
     if not isinstance(items, _JArr):
         raise ValueError(f"{_at(src, mission.line)}: \"mission\" has no \"items\" list")
     home = mission.get("plannedHomePosition")
+    if isinstance(home, dict) and "coordinate" in home:
+        home = home["coordinate"]     # the older layout: an item holding a coordinate
     if home is not None:
         hl = getattr(home, "line", mission.line)
         if not isinstance(home, list) or len(home) < 2 or any(_number(v) is None for v in home[:2]):
@@ -1024,7 +1094,7 @@ def _commands_set(commands):
 
 
 def load(file, turn_radius=None, *, origin=None, include_home=False, format=None,
-         lat=None, lon=None, delimiter=",", gpx=None, commands=(16,), survey="items") -> Mission:
+         lat=None, lon=None, delimiter=",", gpx=None, commands=(16, 22), survey="items") -> Mission:
     """Read a mission or track file into a :class:`Mission` (local NED points and their lines).
 
     Parameters
@@ -1051,7 +1121,8 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
         ``.gpx``: which points to read; default: the only kind in the file.
     commands : sequence of int
         ``.waypoints`` and ``.plan``: MAV_CMD ids whose positions are points (default
-        ``(16,)``, NAV_WAYPOINT).
+        ``(16, 22)``, NAV_WAYPOINT and NAV_TAKEOFF: a takeoff with a position is a
+        position like any other; one at lat = lon = 0, the current position, is skipped).
     survey : {"items", "transects"}
         ``.plan``: a survey's generated mission items, or its transect end points.
 
@@ -1092,7 +1163,7 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
     opts = {"lat": (lat, None, ("csv",)), "lon": (lon, None, ("csv",)),
             "delimiter": (delimiter, ",", ("csv",)), "gpx": (gpx, None, ("gpx",)),
             "include_home": (include_home, False, ("waypoints", "plan")),
-            "commands": (tuple(sorted(cmds)), (16,), ("waypoints", "plan")),
+            "commands": (tuple(sorted(cmds)), (16, 22), ("waypoints", "plan")),
             "survey": (survey, "items", ("plan",))}
     for name, (value, default, fmts) in opts.items():
         if fmt not in fmts and value != default:
@@ -1128,6 +1199,27 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
     return _finish(src, p, turn_radius, origin, bool(include_home))
 
 
+def flat_frame_error(x, y):
+    """Largest error (m) of the local flat frame over points ``(x, y)`` of the tangent
+    plane, and the index of that point.
+
+    A point at geodesic distance ``d`` from the origin lies ``R sin(d / R)`` from it in the
+    tangent plane, so distances from the origin come out short by
+    ``R asin(r / R) - r ~ r^3 / (6 R^2)`` (``r`` the plane distance, ``R = WGS84_A``):
+    1 mm at 8 km, 0.41 m at 50 km, 4.1 m at 100 km, 111 m at 300 km.
+
+    Examples
+    --------
+    >>> err, k = flat_frame_error(np.array([0.0, 100e3]), np.array([0.0, 0.0]))
+    >>> print(f"{err:.2f} m at point {k}")
+    4.10 m at point 1
+    """
+    r = np.hypot(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    e = WGS84_A * np.arcsin(np.minimum(r / WGS84_A, 1.0)) - r
+    k = int(np.argmax(e))
+    return float(e[k]), k
+
+
 def _finish(src, p, turn_radius, origin, include_home):
     lats, lons, lines, skipped = list(p.lat), list(p.lon), list(p.lines), list(p.skipped)
     home = None if p.home is None else (p.home[0], p.home[1])
@@ -1148,11 +1240,6 @@ def _finish(src, p, turn_radius, origin, include_home):
             what = f"{_at(src, lines[0])}: only one point"
         extra = f"; skipped: {[(s.line, s.name) for s in skipped]}" if skipped else ""
         raise ValueError(f"{what}; a path needs at least 2{extra}")
-    for k in range(1, n):
-        if lats[k] == lats[k - 1] and lons[k] == lons[k - 1]:
-            raise ValueError(f"{src!r} lines {lines[k - 1]} and {lines[k]}: consecutive points at the same "
-                             f"position {_fmt_ll(lats[k], lons[k])}; a path needs distinct consecutive points "
-                             "(remove one)")
     if origin is None:
         lat0, lon0 = lats[0], lons[0]
     elif isinstance(origin, str):
@@ -1167,6 +1254,37 @@ def _finish(src, p, turn_radius, origin, include_home):
         k = int(np.flatnonzero(~facing)[0])
         raise ValueError(f"{_at(src, lines[k])}: position {_fmt_ll(lats[k], lons[k])} is 90 deg or more from "
                          f"the origin {_fmt_ll(lat0, lon0)}; it has no local NED coordinates")
+    # merge repeated points (a waypoint saved twice, often with a DO command between)
+    items = list(p.items)
+    if include_home:
+        items.insert(0, (p.home[3], None))
+    keep = [0]
+    for k in range(1, len(la)):
+        j = keep[-1]
+        d = math.hypot(x[k] - x[j], y[k] - y[j])
+        if d < MERGE_DISTANCE:
+            index, cmd = items[k]
+            skipped.append(Skipped(lines[k], index, cmd, "REPEAT",
+                                   f"repeats the point of line {lines[j]} ({d * 100:.3g} cm away, "
+                                   f"less than MERGE_DISTANCE = {MERGE_DISTANCE * 100:g} cm): merged "
+                                   "into it"))
+        else:
+            keep.append(k)
+    if len(keep) < 2:
+        raise ValueError(f"{src!r} lines {lines[0]}-{lines[-1]}: all {len(la)} points are at the same "
+                         f"position {_fmt_ll(lats[0], lons[0])}; a path needs at least 2 distinct points")
+    if len(keep) < len(la):
+        skipped.sort(key=lambda r: r.line)
+        la, lo, x, y = la[keep], lo[keep], x[keep], y[keep]
+        lines = [lines[k] for k in keep]
+    err, k = flat_frame_error(x, y)
+    if err > FLAT_FRAME_WARN:
+        r = math.hypot(x[k], y[k])
+        warnings.warn(f"{_at(src, lines[k])}: this mission reaches {r / 1000:.4g} km from the origin "
+                      f"{_fmt_ll(lat0, lon0)}; the local flat (tangent-plane) frame misplaces its points "
+                      f"by up to {err:.3g} m there (more than FLAT_FRAME_WARN = {FLAT_FRAME_WARN:g} m): "
+                      "distances and headings far from the origin are off; split the mission",
+                      UserWarning, stacklevel=3)
     return Mission(points=np.column_stack([x, y]), latlon=np.column_stack([la, lo]), origin=(lat0, lon0),
                    source=src, lines=np.array(lines, dtype=np.int64), skipped=tuple(skipped), home=home,
                    turn_radius=turn_radius, format=p.fmt)

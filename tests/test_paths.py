@@ -875,3 +875,34 @@ def test_inputs_are_kept_unchanged():
 def test_docstring_examples_run():
     res = doctest.testmod(P, optionflags=doctest.ELLIPSIS)
     assert res.attempted > 10 and res.failed == 0
+
+
+# ----------------------------------------------------------------------------
+# issue 11: degenerate and near-degenerate input
+# ----------------------------------------------------------------------------
+@pytest.mark.parametrize("make, match", [
+    (lambda: Waypoints([(0, 0), (1e-12, 0)]), r"points\[1\]=\(1e-12, 0.0\) is 1e-12 m from points\[0\]; .*"
+                                              r"MIN_LENGTH = 1e-06 m"),
+    (lambda: Waypoints([(0, 0), (10, 0), (10, 5e-7)]), r"points\[2\].* is 5e-07 m from points\[1\]"),
+    (lambda: SampledCurve([(0, 0), (1, 0), (1 + 1e-9, 0), (2, 0)]), r"points\[2\]"),
+    (lambda: Line((0, 0), (0, 1e-9)), r"less than MIN_LENGTH = 1e-06 m apart"),
+    (lambda: Circle((0, 0), 1e-9), r"radius=1e-09 is below MIN_LENGTH"),
+    (lambda: Waypoints([(0, 0), (10, 0)], turn_radius=True), r"turn_radius=True"),
+])
+def test_degenerate_lengths_are_refused(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+@pytest.mark.parametrize("n", [61, 360])
+def test_closed_sampled_circle_drops_a_repeated_closing_point(n):
+    import usvlos as ul
+    th = np.linspace(0.0, 2 * np.pi, n)                 # the last sample repeats the first to 1e-15 m
+    pts = np.c_[20 * np.cos(th), 20 * np.sin(th)]
+    assert 0 < np.hypot(*(pts[-1] - pts[0])) < 1e-12
+    c = SampledCurve(pts, closed=True)
+    assert c.points.shape == (n - 1, 2) and c.nseg == n - 1
+    chord = 2 * 20 * math.sin(math.pi / (n - 1))
+    np.testing.assert_allclose(c.segments[:, LEN], chord, rtol=1e-9)
+    np.testing.assert_allclose(c.segments[:, KAPPA], 1 / 20, rtol=1e-6)   # no 2e12 closing chord
+    ul.guidance.VFALOS().check_path(c)                    # accepted now

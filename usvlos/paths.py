@@ -52,13 +52,15 @@ import pandas as pd
 from numba import types as _nbtypes
 from numba.extending import overload as _overload
 
+from usvlos._validate import as_real_array
+
 __all__ = [
     "KIND", "S0", "LEN", "X0", "Y0", "X1", "Y1", "G0", "G1", "KAPPA",
     "CX", "CY", "RAD", "LAM", "TH0", "NCOL", "LINE", "ARC",
     "ssa",
     "Projection", "PathPoint",
     "Line", "Circle", "Waypoints", "SampledCurve",
-    "lawnmower", "project",
+    "lawnmower", "project", "MIN_LENGTH",
 ]
 
 # ----------------------------------------------------------------------------
@@ -92,6 +94,9 @@ _REVERSAL_EPS = 1e-9
 # A tangent jump above this (rad) between two rows is a sharp corner: the tracking
 # projection never moves back past it once it has reached it (see _project_window).
 _CORNER_EPS = 1e-9
+#: Shortest leg, chord, line or radius accepted (m): two points closer than this are one
+#: point (a 1e-12 m path is a mistake, and its tangent is rounding noise).
+MIN_LENGTH = 1e-6
 # Relative tolerance for "the fillets exactly use up the leg".
 _FIT_RTOL = 1e-9
 
@@ -559,6 +564,8 @@ def _point_many(segments, closed, length, s):
 # validation helpers
 # ----------------------------------------------------------------------------
 def _finite_float(name, value, *, positive=False, nonnegative=False):
+    if isinstance(value, (bool, np.bool_, str, bytes)) or np.ndim(value) != 0:
+        raise ValueError(f"{name}={value!r} is not a number; a finite float is required")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -574,7 +581,7 @@ def _finite_float(name, value, *, positive=False, nonnegative=False):
 
 def _point2(name, value):
     try:
-        a = np.asarray(value, dtype=np.float64)
+        a = as_real_array(name, value)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r} is not a point; an (x, y) pair of finite floats is required") from None
     if a.shape != (2,):
@@ -591,7 +598,7 @@ def _pt(p):
 
 def _points_array(name, value, *, min_points=2):
     try:
-        a = np.array(value, dtype=np.float64)
+        a = np.array(as_real_array(name, value), dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name} is not numeric; an (n, 2) array of finite floats is required") from None
     if a.ndim != 2 or a.shape[1] != 2:
@@ -609,6 +616,12 @@ def _points_array(name, value, *, min_points=2):
     if dup.size:
         j = int(dup[0]) + 1
         raise ValueError(f"{name}[{j}]={_pt(a[j])} duplicates {name}[{j - 1}]; consecutive points must be distinct")
+    gap = np.hypot(*np.diff(a, axis=0).T)
+    short = np.flatnonzero(gap < MIN_LENGTH)
+    if short.size:
+        j = int(short[0]) + 1
+        raise ValueError(f"{name}[{j}]={_pt(a[j])} is {gap[j - 1]:.3g} m from {name}[{j - 1}]; consecutive "
+                         f"points must be at least MIN_LENGTH = {MIN_LENGTH:g} m apart")
     a.flags.writeable = False
     return a
 
@@ -930,6 +943,9 @@ class Line(_PathBase):
         en = _point2("end", self.end)
         if st == en:
             raise ValueError(f"start={st} and end={en} are equal; a line needs two distinct points")
+        if math.hypot(en[0] - st[0], en[1] - st[1]) < MIN_LENGTH:
+            raise ValueError(f"start={st} and end={en} are less than MIN_LENGTH = {MIN_LENGTH:g} m apart; "
+                             "a line needs two distinct points")
         seg, length = _finalize([_line_row(st[0], st[1], en[0], en[1])])
         object.__setattr__(self, "start", st)
         object.__setattr__(self, "end", en)
@@ -988,6 +1004,8 @@ class Circle(_PathBase):
     def __post_init__(self):
         c = _point2("center", self.center)
         r = _finite_float("radius", self.radius, positive=True)
+        if r < MIN_LENGTH:
+            raise ValueError(f"radius={self.radius!r} is below MIN_LENGTH = {MIN_LENGTH:g} m")
         if not isinstance(self.clockwise, (bool, np.bool_)):
             raise ValueError(f"clockwise={self.clockwise!r} must be a bool")
         a0 = _finite_float("start_angle", self.start_angle)
@@ -1013,10 +1031,14 @@ class Waypoints(_PathBase):
     Parameters
     ----------
     points : array_like, shape (n, 2)
-        Waypoints (NED, m), ``n >= 2``, consecutive points distinct.  Kept on the
+        Waypoints (NED, m), ``n >= 2``, consecutive points at least
+        :data:`MIN_LENGTH` apart.  Kept on the
         object (as a read-only float array).
     turn_radius : float, optional
         None (default): straight LINE legs with sharp corners (``kappa = 0``).
+        Any corner angle up to a full reversal can be followed: the tracking
+        projection latches a sharp corner once reached (see ``_project_window``),
+        so a vessel that overshoots it turns onto the outgoing leg.
         A radius ``R > 0``: each interior corner with turning angle
         ``theta = ssa(h_out - h_in)`` (``0 < |theta| < pi``) is replaced by a
         tangent arc of radius ``R`` starting and ending ``R tan(|theta|/2)`` from
@@ -1219,11 +1241,13 @@ class SampledCurve(_PathBase):
     Parameters
     ----------
     points : array_like, shape (n, 2)
-        Samples (NED, m), consecutive points distinct, no reversal (cusp).
+        Samples (NED, m), consecutive points at least :data:`MIN_LENGTH` apart, no
+        reversal (cusp).
         Kept on the object (read-only float array).
     closed : bool
-        Close the curve with the chord ``P_{n-1} -> P_0`` (omitted when the last
-        point equals the first).  A closed curve wraps like a circle.
+        Close the curve with the chord ``P_{n-1} -> P_0``.  A last point that repeats
+        the first (within :data:`MIN_LENGTH`, e.g. ``linspace(0, 2 pi)`` samples of a
+        circle) is dropped, also from ``points``.  A closed curve wraps like a circle.
 
     Examples
     --------
@@ -1245,8 +1269,9 @@ class SampledCurve(_PathBase):
         pts = _points_array("points", self.points)
         if closed:
             ring = pts
-            if np.all(pts[-1] == pts[0]):
-                ring = pts[:-1]
+            if math.hypot(*(pts[-1] - pts[0])) < MIN_LENGTH:
+                ring = pts[:-1]          # a closing point repeating the first (to rounding)
+                ring.flags.writeable = False
             if ring.shape[0] < 3:
                 raise ValueError(f"points has {ring.shape[0]} distinct point(s) around the loop; "
                                  "closed=True needs at least 3")
@@ -1298,7 +1323,7 @@ class SampledCurve(_PathBase):
         seg[:, G1] = np.where(dg == 0.0, g, g_end)
         seg[:, KAPPA] = kappa
         seg, length = _finalize(seg)
-        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "points", ring if closed else pts)
         object.__setattr__(self, "closed", closed)
         object.__setattr__(self, "segments", seg)
         object.__setattr__(self, "length", length)

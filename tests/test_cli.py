@@ -31,7 +31,7 @@ def test_scenario_file_errors_name_the_file_and_key(tmp_path):
     with pytest.raises(ValueError, match=r"bad.toml \[current\]: unknown key\(s\) \['speeed'\]"):
         load_scenario(f)
     f.write_text('[path]\ntype = "line"\nstart = [0, 0]\nend = [10, 0]\n[laws.vfalos]\ndelta = -2\n')
-    with pytest.raises(ValueError, match=r"bad.toml: delta=-2.0 must be > 0"):
+    with pytest.raises(ValueError, match=r"bad.toml \[laws.vfalos\]: VFALOS: delta=-2.0 must be > 0"):
         load_scenario(f)
     f.write_text('dt = "fast"\n[path]\ntype = "spiral"\n')
     with pytest.raises(ValueError, match="type='spiral'"):

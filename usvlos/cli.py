@@ -18,16 +18,24 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "parse_grid", "parse_set"]
+__all__ = ["main", "parse_grid", "parse_set", "parse_seeds"]
 
 
 class CLIError(ValueError):
     """A bad command line (reported as one line, exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line as one line (a CLIError), not usage + exit."""
+
+    def error(self, message):
+        raise CLIError(message)
 
 
 def _number(text, what):
@@ -40,33 +48,96 @@ def _number(text, what):
     return v
 
 
-def parse_set(items):
-    """``["delta=5", "k=0.3"]`` -> ``{"delta": 5.0, "k": 0.3}`` (``*_deg`` in degrees).
+def _finite_arg(text):
+    """argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return v
+
+
+def _int_arg(text):
+    """argparse type: a whole number."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
+def _law_table(law):
+    """The fields of a law (by name), or None for no check."""
+    if law is None:
+        return None, None
+    from usvlos.scenario_files import law_fields
+    try:
+        return law_fields(law)
+    except ValueError as e:
+        raise CLIError(f"--law {law!r}: {e}") from None
+
+
+def _key(option, key, fields, cls):
+    """Check a NAME of ``--set``/``--grid``: a parameter of the law; ``_deg`` on angles only."""
+    from usvlos.scenario_files import LAW_ANGLES
+    base, deg = (key[:-4], True) if key.endswith("_deg") else (key, False)
+    if deg and base not in LAW_ANGLES:
+        raise CLIError(f"{option} {key}: {base} is not an angle, so it takes no _deg suffix; "
+                       f"give {base}=VALUE in its own unit (angles: {sorted(LAW_ANGLES)})")
+    if fields is not None and base not in fields:
+        raise CLIError(f"{option} {key}: {cls.__name__} has no parameter {base!r}; its "
+                       f"parameters are {list(fields)}")
+    return base, deg
+
+
+def parse_set(items, law=None):
+    """``["delta=5", "k=0.3"]`` -> ``{"delta": 5.0, "k": 0.3}``.
+
+    Only angle parameters (:data:`usvlos.scenario_files.LAW_ANGLES`) take a ``_deg`` suffix
+    (the value is then in degrees). With ``law`` (a law's name) every NAME must be one of its
+    parameters, flags take ``true``/``false`` and numbers take numbers.
 
     Examples
     --------
     >>> parse_set(["delta=5", "beta_max_deg=10"])
     {'delta': 5.0, 'beta_max': 0.17453292519943295}
+    >>> parse_set(["delta_deg=5"])
+    Traceback (most recent call last):
+    ...
+    usvlos.cli.CLIError: --set delta_deg: delta is not an angle, so it takes no _deg suffix; give delta=VALUE in its own unit (angles: ['beta_max', 'chi_inf'])
     """
+    cls, fields = _law_table(law)
     out = {}
     for item in items or []:
         key, sep, val = item.partition("=")
         if not sep or not key:
             raise CLIError(f"--set {item!r}: expected NAME=VALUE")
+        base, deg = _key("--set", key, fields, cls)
+        if base in out:
+            raise CLIError(f"--set {base} is given twice")
+        flag = fields is not None and isinstance(fields[base], bool)
         if val.lower() in ("true", "false"):
+            if fields is not None and not flag:
+                raise CLIError(f"--set {key}={val}: {base} is a number, not a flag")
+            if deg:
+                raise CLIError(f"--set {key}={val}: an angle is a number of degrees")
             v = val.lower() == "true"
         else:
+            if flag:
+                raise CLIError(f"--set {key}={val!r}: {base} is a flag; give true or false")
             v = _number(val, f"--set {key}")
-        if key.endswith("_deg"):
-            key, v = key[:-4], math.radians(v)
-        out[key] = v
+            if deg:
+                v = math.radians(v)
+        out[base] = v
     return out
 
 
-def parse_grid(items):
+def parse_grid(items, law=None):
     """``["k=0.1:1.0:10", "r_min=0.5,1,2"]`` -> ``{"k": linspace(0.1, 1, 10), "r_min": [...]}``.
 
-    ``A:B:N`` is N values from A to B inclusive; ``a,b,c`` lists the values.
+    ``A:B:N`` is N values from A to B inclusive; ``a,b,c`` lists the values. Names as for
+    :func:`parse_set` (flags cannot be swept).
 
     Examples
     --------
@@ -74,13 +145,17 @@ def parse_grid(items):
     >>> g["k"].round(2).tolist(), g["r_min"].tolist()
     ([0.1, 0.4, 0.7, 1.0], [0.5, 1.0, 2.0])
     """
+    cls, fields = _law_table(law)
     grid = {}
     for item in items or []:
         key, sep, spec = item.partition("=")
         if not sep or not key or not spec:
             raise CLIError(f"--grid {item!r}: expected NAME=A:B:N or NAME=a,b,c")
-        if key in grid:
-            raise CLIError(f"--grid {key} is given twice")
+        base, deg = _key("--grid", key, fields, cls)
+        if base in grid:
+            raise CLIError(f"--grid {base} is given twice")
+        if fields is not None and isinstance(fields[base], bool):
+            raise CLIError(f"--grid {key}: {base} is a flag (true/false); set it with --set")
         if ":" in spec:
             parts = spec.split(":")
             if len(parts) != 3:
@@ -95,44 +170,145 @@ def parse_grid(items):
             values = np.linspace(a, b, n)
         else:
             values = np.array([_number(p, f"--grid {key}") for p in spec.split(",")])
-        if key.endswith("_deg"):
-            key, values = key[:-4], np.deg2rad(values)
-        grid[key] = values
+        if deg:
+            values = np.deg2rad(values)
+        grid[base] = values
     return grid
+
+
+def parse_seeds(text):
+    """``--seeds``: ``A:B`` (the range A..B-1) or ``a,b,c``, integers in ``[0, 2**63)``.
+
+    Examples
+    --------
+    >>> parse_seeds("3:6"), parse_seeds("1,5")
+    (range(3, 6), [1, 5])
+    """
+    from usvlos.scenario import SEED_LIMIT
+    a, sep, b = text.partition(":")
+    try:
+        seeds = [int(a), int(b)] if sep else [int(v) for v in text.split(",")]
+    except ValueError:
+        raise CLIError(f"--seeds {text!r}: expected A:B (a range) or a,b,c of whole numbers") from None
+    bad = [v for v in seeds if not 0 <= v < SEED_LIMIT]
+    if bad:
+        raise CLIError(f"--seeds {text!r}: seed {bad[0]} is outside [0, 2**63)")
+    if sep:
+        if seeds[1] <= seeds[0]:
+            raise CLIError(f"--seeds {text!r}: the range A:B needs B > A (B is excluded)")
+        return range(seeds[0], seeds[1])
+    return seeds
+
+
+# ----------------------------------------------------------------------------------------
+# outputs are checked before any work
+
+def _nonempty(text, option):
+    if text is None or not str(text).strip():
+        raise CLIError(f"{option} {text!r} is empty; give a file or folder name")
+    return Path(text)
+
+
+def _make_folder(folder, option, text):
+    for a in (folder, *folder.parents):
+        if a.exists():
+            if not a.is_dir():
+                raise CLIError(f"{option} {text!r}: {str(a)!r} is a file, not a folder")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CLIError(f"{option} {text!r}: cannot create the folder {str(folder)!r} "
+                       f"({e.strerror or e})") from None
+
+
+def _probe(folder, option, text):
+    import tempfile
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise CLIError(f"{option} {text!r}: cannot write in {str(folder)!r} "
+                       f"({e.strerror or e})") from None
+
+
+def _output_file(text, option, suffixes=None, must_write=True):
+    """Check before the work that ``text`` names a file that can be written."""
+    p = _nonempty(text, option)
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise CLIError(f"{option} {text!r}: the file must end in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise CLIError(f"{option} {text!r} is a folder; give a file name")
+    _make_folder(p.parent, option, text)
+    if p.exists():
+        if must_write:
+            try:
+                with open(p, "a"):
+                    pass
+            except OSError as e:
+                raise CLIError(f"{option} {text!r} cannot be written ({e.strerror or e})") from None
+    else:
+        _probe(p.parent, option, text)
+    return p
+
+
+def _output_folder(text, option):
+    p = _nonempty(text, option)
+    _make_folder(p, option, text)
+    _probe(p, option, text)
+    return p
 
 
 def _load(args):
     from usvlos.scenario_files import load_scenario
     if getattr(args, "mission", None):
+        if args.scenario:
+            raise CLIError("give a SCENARIO or --mission, not both")
         from usvlos import missions
         from usvlos.scenario import Scenario
         from usvlos.vessels import Otter
         mission = missions.load(args.mission)
         path = mission.path(turn_radius=args.turn_radius)
-        scenario = Scenario(vessel=Otter(), path=path, duration=args.duration or 3600.0,
+        duration = 3600.0 if args.duration is None else args.duration
+        scenario = Scenario(vessel=Otter(), path=path, duration=duration,
                             speed=1.5, initial=dict(x=float(mission.points[0][0]),
                                                     y=float(mission.points[0][1]), s=0.0))
-        if args.scenario:
-            raise CLIError("give a SCENARIO or --mission, not both")
-        return scenario, {}
-    if not args.scenario:
-        raise CLIError("a SCENARIO (name or .toml file) or --mission FILE is needed")
-    scenario, laws = load_scenario(args.scenario)
-    if getattr(args, "duration", None):
-        scenario = scenario.replace(duration=args.duration)
+        laws = {}
+    else:
+        if getattr(args, "turn_radius", None) is not None:
+            raise CLIError("--turn-radius applies to --mission only")
+        if not args.scenario:
+            raise CLIError("a SCENARIO (name or .toml file) or --mission FILE is needed")
+        scenario, laws = load_scenario(args.scenario)
+        if getattr(args, "duration", None) is not None:
+            scenario = scenario.replace(duration=args.duration)
+    t_start = getattr(args, "t_start", None)
+    if t_start is not None and not 0.0 <= t_start < scenario.duration:
+        raise CLIError(f"--t-start {t_start:g} must lie in [0, {scenario.duration:g}) s, within "
+                       "the run's duration")
     return scenario, laws
 
 
 def _law(name, laws, overrides):
-    from usvlos.guidance import LAWS, make_law
+    from usvlos.guidance import LAWS
+    from usvlos.scenario_files import build_law
     key = name.lower()
     if key not in LAWS:
         raise CLIError(f"--law {name!r} is not known; choose from {sorted(LAWS)}")
-    if key in laws:
-        params = laws[key].params()
-        params.update(overrides)
-        return type(laws[key])(**params)
-    return make_law(key, **overrides)
+    return build_law(key, overrides, f"--law {name}", base=laws.get(key))
+
+
+def _law_names(text, option="--laws"):
+    from usvlos.guidance import LAWS
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise CLIError(f"{option} {text!r} needs at least one law")
+    unknown = [n for n in names if n.lower() not in LAWS]
+    if unknown:
+        raise CLIError(f"{option}: {unknown[0]!r} is not known; choose from {sorted(LAWS)}")
+    if len({n.lower() for n in names}) < len(names):
+        raise CLIError(f"{option} {text!r} names a law twice")
+    return names
 
 
 def _cmd_scenarios(args):
@@ -142,22 +318,27 @@ def _cmd_scenarios(args):
     return 0
 
 
+_PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
 def _cmd_simulate(args):
     import usvlos as ul
+    overrides = parse_set(args.set, args.law)          # names and types checked first
+    out = _output_file(args.out, "--out", (".csv",)) if args.out is not None else None
+    plot = _output_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot is not None else None
     scenario, laws = _load(args)
-    law = _law(args.law, laws, parse_set(args.set))
+    law = _law(args.law, laws, overrides)
     res = ul.simulate(scenario, law)
     m = res.metrics(t_start=args.t_start)
     cols = ["rms_ye", "mean_abs_ye", "max_abs_ye", "overshoot", "settling_time",
             "time_to_complete"]
     print(f"{law.name}: " + ", ".join(f"{c}={m[c][0]:.3f}" for c in cols))
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        res.df.to_csv(args.out, index=False)
-        print(f"wrote {args.out}")
-    if args.plot:
-        _plot_runs({law.name: res}, args.plot)
-        print(f"wrote {args.plot}")
+    if out is not None:
+        res.df.to_csv(out, index=False)
+        print(f"wrote {out}")
+    if plot is not None:
+        _plot_runs({law.name: res}, plot)
+        print(f"wrote {plot}")
     return 0
 
 
@@ -186,18 +367,15 @@ def _cmd_compare(args):
     import pandas as pd
 
     import usvlos as ul
+    names = _law_names(args.laws)
+    out = _output_folder(args.out, "--out")
     scenario, laws = _load(args)
-    names = [n.strip() for n in args.laws.split(",") if n.strip()]
-    if not names:
-        raise CLIError("--laws needs at least one law")
     results = {}
     for name in names:
         results[name.upper()] = ul.simulate(scenario, _law(name, laws, {}))
     table = pd.concat([r.metrics(t_start=args.t_start, parameters=False).assign(law=k)
                        for k, r in results.items()], ignore_index=True)
     table = table[["law"] + [c for c in table.columns if c != "law"]]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "metrics.csv", index=False, float_format="%.6g")
     _plot_runs(results, out / "compare.png")
     _plot_runs(results, out / "compare.pdf")
@@ -209,20 +387,22 @@ def _cmd_compare(args):
 
 def _cmd_sweep(args):
     import usvlos as ul
-    scenario, laws = _load(args)
-    grid = parse_grid(args.grid)
+    from usvlos.guidance import LAWS
+    if args.law.lower() not in LAWS:
+        raise CLIError(f"--law {args.law!r} is not known; choose from {sorted(LAWS)}")
+    grid = parse_grid(args.grid, args.law)
     if not grid:
         raise CLIError("--grid NAME=... is needed at least once")
+    overrides = parse_set(args.set, args.law)
+    both = sorted(set(grid) & set(overrides))
+    if both:
+        raise CLIError(f"{both[0]} is given with --grid and with --set; give one")
+    seeds = parse_seeds(args.seeds) if args.seeds is not None else None
+    _output_file(args.out, "--out", must_write=False)   # a finished store may be read-only
+    scenario, laws = _load(args)
     fixed = laws[args.law.lower()].params() if args.law.lower() in laws else {}
-    fixed.update(parse_set(args.set))
+    fixed.update(overrides)
     fixed = {k: v for k, v in fixed.items() if k not in grid}
-    seeds = None
-    if args.seeds:
-        a, sep, b = args.seeds.partition(":")
-        try:
-            seeds = range(int(a), int(b)) if sep else [int(s) for s in args.seeds.split(",")]
-        except ValueError:
-            raise CLIError(f"--seeds {args.seeds!r}: expected A:B or a,b,c") from None
     table = ul.sweep(scenario, law=args.law, grid=grid, fixed=fixed, seeds=seeds,
                      store=args.out, progress=not args.quiet, t_start=args.t_start)
     print(f"{len(table)} runs; wrote {args.out}")
@@ -232,8 +412,12 @@ def _cmd_sweep(args):
 def _cmd_animate(args):
     import usvlos as ul
     from usvlos import animation
+    names = _law_names(args.laws)
+    animation.check_options(args.out, args.fps, args.speedup)
+    _output_file(args.out, "--out", (".gif", ".mp4"))
     scenario, laws = _load(args)
-    names = [n.strip() for n in args.laws.split(",") if n.strip()]
+    # the frames of the whole duration (a run that ends early has fewer)
+    animation.check_options(args.out, args.fps, args.speedup, duration=scenario.duration)
     results = {n.upper(): ul.simulate(scenario, _law(n, laws, {})) for n in names}
     files = animation.animate(results, args.out, fps=args.fps, speedup=args.speedup)
     print("wrote " + ", ".join(files))
@@ -242,26 +426,30 @@ def _cmd_animate(args):
 
 def _cmd_figures(args):
     from usvlos.paper import figures
-    files = figures.export_all(args.out, args.names)
+    unknown = [n for n in args.names if n not in figures.FIGURES]
+    if unknown:
+        raise CLIError(f"figure {unknown[0]!r} is not known; choose from {list(figures.FIGURES)}")
+    out = _output_folder(args.out, "--out")
+    files = figures.export_all(out, args.names)
     print(f"wrote {len(files)} files to {args.out}")
     return 0
 
 
 def _parser():
-    p = argparse.ArgumentParser(prog="usvlos", description="LOS path following of USVs: "
-                                "simulate, compare and sweep guidance laws.")
+    p = _Parser(prog="usvlos", description="LOS path following of USVs: "
+                "simulate, compare and sweep guidance laws.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     def scenario_args(sp, mission=False):
         sp.add_argument("scenario", nargs="?", help="scenario name (see 'usvlos scenarios') "
                         "or .toml file")
-        sp.add_argument("--duration", type=float, help="override the duration, s")
-        sp.add_argument("--t-start", type=float, default=None,
-                        help="start of the metrics window, s")
+        sp.add_argument("--duration", type=_finite_arg, help="override the duration, s")
+        sp.add_argument("--t-start", type=_finite_arg, default=None,
+                        help="start of the metrics window, s (in [0, duration))")
         if mission:
             sp.add_argument("--mission", help="a .waypoints, .plan, .csv or .gpx mission file")
-            sp.add_argument("--turn-radius", type=float, default=None,
+            sp.add_argument("--turn-radius", type=_finite_arg, default=None,
                             help="fillet radius at the mission's waypoints, m")
 
     s = sub.add_parser("scenarios", help="list the scenario files")
@@ -271,9 +459,9 @@ def _parser():
     scenario_args(s, mission=True)
     s.add_argument("--law", default="vfalos", help="guidance law (default vfalos)")
     s.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="law parameter (repeatable; NAME_deg in degrees)")
+                   help="law parameter (repeatable; NAME_deg in degrees, angles only)")
     s.add_argument("--out", help="CSV file of the run's log")
-    s.add_argument("--plot", help="figure file (.png or .pdf)")
+    s.add_argument("--plot", help="figure file (.png, .pdf or .svg)")
     s.set_defaults(func=_cmd_simulate)
 
     s = sub.add_parser("compare", help="run several laws: metrics table + figure")
@@ -287,7 +475,7 @@ def _parser():
     s.add_argument("--law", default="vfalos")
     s.add_argument("--grid", action="append", metavar="NAME=A:B:N|a,b,c", help="repeatable")
     s.add_argument("--set", action="append", metavar="NAME=VALUE", help="fixed law parameter")
-    s.add_argument("--seeds", help="A:B (range) or a,b,c")
+    s.add_argument("--seeds", help="A:B (range, B excluded) or a,b,c; integers in [0, 2**63)")
     s.add_argument("--out", required=True, help="store: .csv file (resumes if it exists)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_sweep)
@@ -296,8 +484,9 @@ def _parser():
     scenario_args(s, mission=True)
     s.add_argument("--laws", default="vfalos", help="comma-separated laws")
     s.add_argument("--out", required=True, help=".gif or .mp4 file")
-    s.add_argument("--fps", type=int, default=10)
-    s.add_argument("--speedup", type=float, default=10.0, help="simulated s per real s")
+    s.add_argument("--fps", type=_int_arg, default=10, help="frames per second, 1 to 60")
+    s.add_argument("--speedup", type=_finite_arg, default=10.0,
+                   help="simulated s per real s (at most 3000 frames)")
     s.set_defaults(func=_cmd_animate)
 
     s = sub.add_parser("figures", help="regenerate the paper figures")
@@ -307,17 +496,49 @@ def _parser():
     return p
 
 
+#: options whose value may start with "-" (a negative number or list): "--seeds -1,2"
+_VALUE_OPTIONS = ("--seeds", "--duration", "--t-start", "--turn-radius", "--speedup",
+                  "--fps", "--set", "--grid")
+_NEGATIVE = re.compile(r"^-[0-9.]")
+
+
+def _join_negative_values(argv):
+    """``["--seeds", "-1,2"]`` -> ``["--seeds=-1,2"]`` (argparse takes "-1,2" for an option)."""
+    out = []
+    k = 0
+    while k < len(argv):
+        tok = argv[k]
+        if tok in _VALUE_OPTIONS and k + 1 < len(argv) and _NEGATIVE.match(argv[k + 1]):
+            out.append(f"{tok}={argv[k + 1]}")
+            k += 2
+        else:
+            out.append(tok)
+            k += 1
+    return out
+
+
+def _report(e):
+    msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+    print(f"usvlos: error: {msg}", file=sys.stderr)
+    return 2
+
+
 def main(argv=None):
     """Entry point of the ``usvlos`` console command."""
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except CLIError as e:
+        return _report(e)
     from usvlos.simulate import SimulationError
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, KeyError, OSError, SimulationError) as e:
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-        print(f"usvlos: error: {msg}", file=sys.stderr)
-        return 2
+        return _report(e)
+    except MemoryError:
+        return _report(MemoryError("not enough memory for this run; shorten --duration or "
+                                   "log less"))
     except KeyboardInterrupt:
         print("usvlos: interrupted", file=sys.stderr)
         return 130

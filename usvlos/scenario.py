@@ -155,15 +155,16 @@ class Scenario:
             log_period = round(le) * dt
         else:
             log_period = period
-        for name, step in (("dt", dt), ("the logging period", log_period)):
-            ratio = duration / step
-            if not _whole(ratio):
-                lo = math.floor(ratio) * step
-                hi = math.ceil(ratio) * step
-                nearest = f"{hi:.10g} s" if lo <= 0 else f"{lo:.10g} s or {hi:.10g} s"
-                raise ValueError(f"duration={self.duration!r} s is not a whole multiple of "
-                                 f"{name} ({step:.10g} s); the nearest allowed durations are "
-                                 f"{nearest}")
+        # the logging period is a whole number of steps: one check covers dt too
+        ratio = duration / log_period
+        if not _whole(ratio):
+            lo = math.floor(ratio) * log_period
+            hi = math.ceil(ratio) * log_period
+            nearest = f"{hi:.10g} s" if lo <= 0 else f"{lo:.10g} s or {hi:.10g} s"
+            raise ValueError(f"duration={self.duration!r} s is not a whole multiple of the "
+                             f"logging period {log_period:.10g} s ({round(log_period / dt)} "
+                             f"step(s) of dt={self.dt!r} s); the nearest allowed durations are "
+                             f"{nearest}")
         if duration < period * (1.0 - 1e-9):
             raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
                              f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "

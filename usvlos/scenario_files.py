@@ -30,13 +30,17 @@ A scenario file (read with the standard library's ``tomllib``) holds everything 
     [laws.vfalos]             # one table per law, its parameters (angles as *_deg)
     delta = 5.0
 
-Angles are given in degrees in files (keys ending in ``_deg``) and become radians inside.
+Angles may be given in degrees (keys ending in ``_deg``) and become radians inside; only
+angles take the suffix (:data:`LAW_ANGLES`, :data:`ANGLES`): ``delta_deg`` is an error, not
+0.087 m. Numbers must be TOML numbers (``dt = "0.05"`` and ``dt = true`` are refused), and
+a law appears once (``[laws.vfalos]`` and ``[laws.VFALOS]`` are the same law).
 Unknown keys are refused with the file and the key named. Relative file names (a mission,
 a CSV curve) are relative to the scenario file.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from importlib import resources
@@ -45,13 +49,30 @@ from pathlib import Path
 import numpy as np
 
 from usvlos import guidance, paths, vessels
+from usvlos._validate import as_real_array, check_positive
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.scenario import Scenario
 
 #: the scenario files shipped with the package
 PACKAGE_SCENARIOS = Path(str(resources.files("usvlos") / "data" / "scenarios"))
 
-__all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario", "PACKAGE_SCENARIOS"]
+__all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario", "PACKAGE_SCENARIOS",
+           "LAW_ANGLES", "ANGLES", "law_fields", "build_law", "to_radians"]
+
+#: The guidance-law parameters that are angles (rad inside; ``NAME_deg`` in degrees in files
+#: and on the command line): ALOS's and VFALOS's bound ``beta_max`` of the crab-angle
+#: estimate and Nelson's approach angle ``chi_inf``. Every other law parameter is a length,
+#: a gain, a rate or a flag, and takes no ``_deg`` suffix (``tests/test_scenario_files.py``
+#: pins this set against the laws' fields).
+LAW_ANGLES = frozenset({"beta_max", "chi_inf"})
+
+#: The angle entries of the other tables of a scenario file (``NAME_deg`` allowed there).
+ANGLES = {"path": frozenset({"start_angle", "heading"}),
+          "current": frozenset({"direction", "direction_std"}),
+          "noise": frozenset({"heading_std"}),
+          "initial": frozenset({"psi"}),
+          "speed": frozenset({"chi_max"}),
+          "laws": LAW_ANGLES}
 
 _TOP = {"name", "description", "duration", "dt", "speed", "guidance_rate", "seed", "log_rate",
         "stop_at_end", "search_window", "vessel", "path", "current", "disturbance", "noise",
@@ -91,7 +112,11 @@ def list_scenarios():
 
 def resolve_scenario(name_or_file):
     """The file of a scenario given by name (``"uturn"``) or by path."""
+    if not isinstance(name_or_file, (str, Path)) or not str(name_or_file).strip():
+        raise ValueError(f"scenario={name_or_file!r} must be a scenario name or a .toml file")
     p = Path(name_or_file)
+    if p.is_dir():
+        raise ValueError(f"scenario file {str(p)!r} is a directory, not a .toml file")
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
             raise ValueError(f"scenario file {str(p)!r} does not exist")
@@ -104,22 +129,79 @@ def resolve_scenario(name_or_file):
                      f"{sorted(list_scenarios())}")
 
 
-def _angles(table, where):
-    """Copy a table, turning ``*_deg`` keys into radians (the key without the suffix)."""
+def to_radians(table, where, angles):
+    """Copy a table, turning ``NAME_deg`` keys of the angles ``angles`` into radians (the key
+    without the suffix). A ``_deg`` suffix on anything else is an error (it would silently
+    scale a length or a gain by pi/180), as is giving both ``NAME`` and ``NAME_deg``.
+
+    Examples
+    --------
+    >>> to_radians({"delta": 5.0, "beta_max_deg": 90.0}, "laws", LAW_ANGLES)["beta_max"]
+    1.5707963267948966
+    >>> to_radians({"delta_deg": 5.0}, "--set", LAW_ANGLES)
+    Traceback (most recent call last):
+    ...
+    ValueError: --set: delta_deg: delta is not an angle, so it takes no _deg suffix; give delta=5.0 in its own unit (angles: ['beta_max', 'chi_inf'])
+    """
     out = {}
     for k, v in table.items():
-        if k.endswith("_deg"):
+        if isinstance(k, str) and k.endswith("_deg"):
             base = k[:-4]
+            if base not in angles:
+                raise ValueError(f"{where}: {k}: {base} is not an angle, so it takes no _deg suffix; "
+                                 f"give {base}={v!r} in its own unit (angles: {sorted(angles)})")
             if base in table:
                 raise ValueError(f"{where}: give {base!r} or {k!r}, not both")
             try:
-                out[base] = (np.deg2rad(np.asarray(v, dtype=float)).tolist()
-                             if isinstance(v, list) else math.radians(float(v)))
-            except (TypeError, ValueError):
-                raise ValueError(f"{where}: {k}={v!r} must be a number of degrees") from None
+                a = as_real_array(k, v)
+            except ValueError as e:
+                raise ValueError(f"{where}: {e} (a number of degrees)") from None
+            out[base] = np.deg2rad(a).tolist() if a.ndim else math.radians(float(a))
         else:
             out[k] = v
     return out
+
+
+def law_fields(name):
+    """The class of the law ``name`` and its parameters: ``(cls, {field: default})``."""
+    try:
+        cls = guidance.LAWS[str(name).lower()]
+    except KeyError:
+        raise ValueError(f"law {name!r} is not known; choose one of {sorted(guidance.LAWS)}") from None
+    return cls, {f.name: f.default for f in dataclasses.fields(cls)}
+
+
+def build_law(name, params, where="", base=None):
+    """The law ``name`` with ``params`` (radians), checked: unknown parameters, booleans for
+    numbers and numbers for flags are errors naming the law and the parameter; ``base``
+    (a law) gives the values of the parameters not in ``params``."""
+    cls, fields = law_fields(name)
+    prefix = f"{where}: " if where else ""
+    unknown = sorted(set(params) - set(fields))
+    if unknown:
+        raise ValueError(f"{prefix}{cls.__name__} has no parameter(s) {unknown}; its parameters "
+                         f"are {list(fields)}")
+    for k, v in params.items():
+        flag = isinstance(fields[k], bool)
+        if flag and not isinstance(v, (bool, np.bool_)):
+            raise ValueError(f"{prefix}{cls.__name__} {k}={v!r} must be true or false")
+        if not flag:
+            try:
+                as_real_array(k, v)
+            except ValueError as e:
+                raise ValueError(f"{prefix}{cls.__name__} {e}") from None
+    values = base.params() if base is not None else {}
+    values.update(params)
+    try:
+        return cls(**values)
+    except ValueError as e:
+        raise ValueError(f"{prefix}{cls.__name__}: {e}") from None
+
+
+def _table(value, where, what="a table"):
+    if not isinstance(value, dict):
+        raise ValueError(f"{where} is {value!r}; {what} is expected")
+    return value
 
 
 def _take(table, where, allowed, required=()):
@@ -133,7 +215,7 @@ def _take(table, where, allowed, required=()):
 
 
 def _path(t, where, base):
-    t = _angles(dict(t), where)
+    t = to_radians(dict(_table(t, where, "a table [path] with a type")), where, ANGLES["path"])
     kind = t.pop("type", None)
     if kind == "line":
         _take(t, where, {"start", "end"}, ("start", "end"))
@@ -157,8 +239,18 @@ def _path(t, where, base):
     if kind == "sine":
         _take(t, where, {"length", "amplitude", "wavelength", "ds"},
               ("length", "amplitude", "wavelength"))
-        x = np.arange(0.0, t["length"] + 1e-9, t.get("ds", 0.5))
-        pts = np.column_stack([x, t["amplitude"] * np.sin(2 * np.pi * x / t["wavelength"])])
+        length = float(check_positive("length", t["length"]))
+        wavelength = float(check_positive("wavelength", t["wavelength"]))
+        ds = float(check_positive("ds", t.get("ds", 0.5)))
+        amplitude = float(as_real_array("amplitude", t["amplitude"]))
+        if not math.isfinite(amplitude) or np.ndim(t["amplitude"]):
+            raise ValueError(f"amplitude={t['amplitude']!r} must be a finite number of m")
+        if ds > length:
+            raise ValueError(f"ds={ds!r} m must not exceed length={length!r} m (a sine path "
+                             "needs at least two samples)")
+        n = int(math.floor(length / ds * (1.0 + 1e-12)))
+        x = ds * np.arange(n + 1)
+        pts = np.column_stack([x, amplitude * np.sin(2 * np.pi * x / wavelength)])
         return paths.SampledCurve(pts)
     if kind == "mission":
         from usvlos import missions
@@ -169,7 +261,7 @@ def _path(t, where, base):
 
 
 def _vessel(t, where):
-    t = dict(t)
+    t = dict(_table(t, where))
     model = t.pop("model", "otter")
     if model == "otter":
         return vessels.Otter(**t)
@@ -180,11 +272,12 @@ def _vessel(t, where):
 
 def _speed(v, where):
     if isinstance(v, dict):
-        v = _angles(dict(v), where)
+        v = to_radians(dict(v), where, ANGLES["speed"])
         _take(v, where, {"law", "u_max", "u_min", "y_max", "chi_max"})
         variant = v.pop("law", "paper")
         return guidance.SpeedLaw(variant=variant, **v)
-    return float(v)
+    a = as_real_array("speed", v)                  # no strings or booleans; arrays per run
+    return float(a) if a.ndim == 0 else a
 
 
 def load_scenario(name_or_file):
@@ -215,31 +308,51 @@ def load_scenario(name_or_file):
             if key in doc:
                 kw[key] = doc[key]
         if "search_window" in doc:
-            kw["search_window"] = tuple(doc["search_window"])
+            sw = doc["search_window"]
+            kw["search_window"] = tuple(sw) if isinstance(sw, list) else sw
         if "speed" in doc:
             kw["speed"] = _speed(doc["speed"], f"{where} [speed]")
         kw["vessel"] = _vessel(doc.get("vessel", {}), f"{where} [vessel]")
-        kw["path"] = _path(doc["path"], f"{where} [path]", base)
+        try:
+            kw["path"] = _path(doc["path"], f"{where} [path]", base)
+        except ValueError as e:
+            msg = str(e)
+            raise ValueError(msg if msg.startswith(where) else f"{where} [path]: {msg}") from None
         if "current" in doc:
-            c = _take(_angles(doc["current"], f"{where} [current]"), f"{where} [current]",
+            c = _take(to_radians(_table(doc["current"], f"{where} [current]"), f"{where} [current]",
+                                 ANGLES["current"]), f"{where} [current]",
                       {"speed", "direction", "speed_std", "direction_std", "time_constant"})
             kw["current"] = Current(**c)
         if "disturbance" in doc:
-            d = _take(dict(doc["disturbance"]), f"{where} [disturbance]",
+            d = _take(dict(_table(doc["disturbance"], f"{where} [disturbance]")), f"{where} [disturbance]",
                       {"std", "time_constant", "mean"})
             kw["disturbance"] = Disturbance(**d)
         if "noise" in doc:
-            n = _take(_angles(doc["noise"], f"{where} [noise]"), f"{where} [noise]",
+            n = _take(to_radians(_table(doc["noise"], f"{where} [noise]"), f"{where} [noise]",
+                                 ANGLES["noise"]), f"{where} [noise]",
                       {"position_std", "heading_std"})
             kw["noise"] = SensorNoise(**n)
         if "initial" in doc:
-            kw["initial"] = _angles(doc["initial"], f"{where} [initial]")
+            kw["initial"] = to_radians(_table(doc["initial"], f"{where} [initial]"),
+                                       f"{where} [initial]", ANGLES["initial"])
+        for key in ("name", "description"):
+            if key in doc and not isinstance(doc[key], str):
+                raise ValueError(f"{where}: {key}={doc[key]!r} must be a string")
         scenario = Scenario(**kw)
         laws = {}
-        for name, params in doc.get("laws", {}).items():
-            law = guidance.make_law(name, **_angles(params, f"{where} [laws.{name}]"))
+        table = _table(doc.get("laws", {}), f"{where}: laws",
+                       "a table of laws, [laws.NAME] with the law's parameters,")
+        seen = {}
+        for name, params in table.items():
+            w = f"{where} [laws.{name}]"
+            key = name.lower()
+            if key in seen:
+                raise ValueError(f"{where}: [laws.{seen[key]}] and [laws.{name}] are the same law "
+                                 "(names are case-insensitive); keep one")
+            seen[key] = name
+            law = build_law(name, to_radians(_table(params, w), w, LAW_ANGLES), w)
             law.check_path(scenario.path)
-            laws[name.lower()] = law
+            laws[key] = law
     except (TypeError, ValueError) as e:
         msg = str(e)
         raise ValueError(msg if msg.startswith(where) else f"{where}: {msg}") from None

@@ -10,12 +10,14 @@ noise (so switching noise on does not change the current a run sees).
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import lfilter
 
-from usvlos._validate import as_batch, check_finite, check_nonnegative, check_positive
+from usvlos._validate import (as_batch, as_real_array, check_finite, check_nonnegative,
+                              check_positive)
 
 __all__ = ["Current", "Disturbance", "SensorNoise", "run_generators"]
 
@@ -32,6 +34,11 @@ def run_generators(seed, stream):
     >>> a == b
     True
     """
+    if (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, numbers.Integral)
+            or not 0 <= seed < 2 ** 63):
+        raise ValueError(f"seed={seed!r} must be an integer in [0, 2**63)")
+    if stream not in (0, 1, 2):
+        raise ValueError(f"stream={stream!r} must be 0 (current), 1 (disturbance) or 2 (noise)")
     return np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(3)[stream])
 
 
@@ -42,6 +49,14 @@ def _gauss_markov(rng, n, alpha, sigma):
     w = rng.standard_normal(n)
     w[0] /= b                       # so that x_0 = sigma w_0: the process starts stationary
     return sigma * b * lfilter([1.0], [1.0, -alpha], w)
+
+
+def _scalar(check, name, value):
+    """A validated single number (not an array)."""
+    a = check(name, value)
+    if a.ndim != 0:
+        raise ValueError(f"{name}={value!r} must be a single number, not an array")
+    return float(a)
 
 
 def _per_run(seeds, stream, make):
@@ -99,9 +114,9 @@ class Current:
             if v.ndim > 1:
                 raise ValueError(f"{name} has shape {v.shape}; a scalar or 1-D array is allowed")
             object.__setattr__(self, name, float(v) if v.ndim == 0 else v.copy())
-        check_nonnegative("speed_std", self.speed_std)
-        check_nonnegative("direction_std", self.direction_std)
-        check_positive("time_constant", self.time_constant)
+        _scalar(check_nonnegative, "speed_std", self.speed_std)
+        _scalar(check_nonnegative, "direction_std", self.direction_std)
+        _scalar(check_positive, "time_constant", self.time_constant)
 
     @classmethod
     def from_table(cls, t, speed, direction):
@@ -189,14 +204,14 @@ class Disturbance:
 
     def __post_init__(self):
         for name in ("std", "mean"):
-            v = np.asarray(getattr(self, name), dtype=float)
+            v = as_real_array(name, getattr(self, name))
             if v.shape != (3,):
                 raise ValueError(f"{name}={getattr(self, name)!r} must have 3 entries "
                                  "(surge N, sway N, yaw N m)")
             object.__setattr__(self, name, tuple(float(x) for x in v))
         check_nonnegative("std", self.std)
         check_finite("mean", self.mean)
-        check_positive("time_constant", self.time_constant)
+        _scalar(check_positive, "time_constant", self.time_constant)
 
     def sample(self, seeds, times, n):
         mean = np.asarray(self.mean)
@@ -228,8 +243,8 @@ class SensorNoise:
     heading_std: float = 0.0
 
     def __post_init__(self):
-        check_nonnegative("position_std", self.position_std)
-        check_nonnegative("heading_std", self.heading_std)
+        _scalar(check_nonnegative, "position_std", self.position_std)
+        _scalar(check_nonnegative, "heading_std", self.heading_std)
 
     def sample(self, seeds, times, n):
         if self.position_std == 0 and self.heading_std == 0:

@@ -62,7 +62,8 @@ def _check_seed(seed):
         raise ValueError(msg) from None
     if raw.ndim > 1 or raw.size == 0:
         raise ValueError(msg)
-    for v in raw.ravel().tolist():             # Python ints: exact, whatever the dtype
+    elems = list(seed) if isinstance(seed, (list, tuple)) else raw.ravel().tolist()
+    for v in elems:                            # Python ints: exact, whatever the dtype
         if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 0 <= v < SEED_LIMIT:
             raise ValueError(msg + f" (got {v!r})")
 
@@ -155,6 +156,10 @@ class Scenario:
             log_period = round(le) * dt
         else:
             log_period = period
+        if duration < period * (1.0 - 1e-9):
+            raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
+                             f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "
+                             "run would have a single guidance update; at least two are needed")
         # the logging period is a whole number of steps: one check covers dt too
         ratio = duration / log_period
         if not _whole(ratio):
@@ -165,10 +170,6 @@ class Scenario:
                              f"logging period {log_period:.10g} s ({round(log_period / dt)} "
                              f"step(s) of dt={self.dt!r} s); the nearest allowed durations are "
                              f"{nearest}")
-        if duration < period * (1.0 - 1e-9):
-            raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
-                             f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "
-                             "run would have a single guidance update; at least two are needed")
         for name, cls in (("current", Current), ("disturbance", Disturbance),
                           ("noise", SensorNoise), ("controller", ControllerParams)):
             v = getattr(self, name)

@@ -120,3 +120,46 @@ def test_animation_gif_has_the_frames_and_moves_the_boat(tmp_path):
     assert np.abs(frames[0] - frames[1]).sum() > 0  # something moved
     with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
         animate(res, tmp_path / "a.avi")
+
+
+def test_duration_is_honoured_with_a_mission_and_angles_take_degrees(tmp_path):
+    out = tmp_path / "m.csv"
+    assert cli.main(["simulate", "--mission", "tests/fixtures/missions/takeoff_first.waypoints",
+                     "--duration", "20", "--set", "beta_max_deg=10", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert df["t"].iloc[-1] == pytest.approx(20.0)          # not the 3600 s default
+    assert cli.parse_set(["beta_max_deg=10"], "vfalos") == {"beta_max": pytest.approx(math.radians(10))}
+    assert cli.parse_set(["course=false"], "nelson") == {"course": False}
+    assert cli._join_negative_values(["--seeds", "-1,2", "--out", "x"]) == ["--seeds=-1,2", "--out", "x"]
+    assert cli.parse_seeds("0:3") == range(0, 3) and cli.parse_seeds("7") == [7]
+
+
+def test_animation_refuses_bad_options_before_drawing(tmp_path):
+    from usvlos.animation import MAX_FRAMES, animate, check_options, frame_count
+    assert frame_count(400.0, 10, 10.0) == 401
+    assert frame_count(299.9, 10, 1.0) == 3000 <= MAX_FRAMES
+    check_options("a.gif", 10, 1.0, duration=299.9)
+    with pytest.raises(ValueError, match=r"gives 3001 frames for 300 s; at most 3000"):
+        check_options("a.gif", 10, 1.0, duration=300.0)
+    for kw, match in ((dict(fps=True), "fps=True"), (dict(fps=61), r"\[1, 60\]"),
+                      (dict(speedup=float("nan")), "speedup=nan")):
+        opts = dict(fps=10, speedup=10.0)
+        opts.update(kw)
+        with pytest.raises(ValueError, match=match):
+            check_options("a.gif", **opts)
+    sc, laws = load_scenario("uturn")
+    res = ul.simulate(sc.replace(duration=10.0), laws["vfalos"])
+    with pytest.raises(ValueError, match=r"length=0 must be None or a hull length > 0 m"):
+        animate(res, tmp_path / "a.gif", length=0)
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_negative_value_options_are_the_numeric_options():
+    # the hand-kept list of options whose value may start with "-" is pinned to the parser
+    p = cli._parser()
+    numeric = set()
+    for sub in p._subparsers._group_actions[0].choices.values():
+        for a in sub._actions:
+            if a.type in (cli._finite_arg, cli._int_arg) or a.dest in ("seeds", "set", "grid"):
+                numeric |= {o for o in a.option_strings if o.startswith("--")}
+    assert set(cli._VALUE_OPTIONS) == numeric

@@ -127,7 +127,11 @@ def animate(results, out, fps=10, speedup=10.0, length=None):
     check_options(out, fps, speedup)
     runs = {k: r.run(0) for k, r in results.items()}
     first = next(iter(results.values()))
-    hull = length or getattr(first.scenario.vessel, "length", 2.0)
+    if length is not None and (isinstance(length, (bool, np.bool_))
+                               or not isinstance(length, numbers.Real)
+                               or not math.isfinite(length) or length <= 0):
+        raise ValueError(f"length={length!r} must be None or a hull length > 0 m")
+    hull = length if length is not None else getattr(first.scenario.vessel, "length", 2.0)
     t_end = max(d["t"].iloc[-1] for d in runs.values())
     check_options(out, fps, speedup, duration=t_end)
     frames = np.arange(0.0, t_end + 1e-9, speedup / fps)

@@ -906,3 +906,18 @@ def test_closed_sampled_circle_drops_a_repeated_closing_point(n):
     np.testing.assert_allclose(c.segments[:, LEN], chord, rtol=1e-9)
     np.testing.assert_allclose(c.segments[:, KAPPA], 1 / 20, rtol=1e-6)   # no 2e12 closing chord
     ul.guidance.VFALOS().check_path(c)                    # accepted now
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda wp: wp.project(True, 1.0), r"x=True is not numeric"),
+    (lambda wp: wp.project("1", 1.0), r"x='1' is not numeric"),
+    (lambda wp: wp.point_at(True), r"s=True is not numeric"),
+    (lambda wp: wp.sample(1e-9), r"ds=1e-09 m gives 1.91e\+10 samples of the 19.1416 m path; at most 4,000,000"),
+    (lambda wp: lawnmower(10, 10, 5, None, origin=(True, 1)), r"origin=\(True, 1\)"),
+    (lambda wp: Waypoints([[0, 0], [True, 1]]), r"points is not numeric"),
+])
+def test_booleans_strings_and_huge_samplings_are_refused(make, match):
+    with pytest.raises(ValueError, match=match):
+        make(Waypoints([(0, 0), (10, 0), (10, 10)], turn_radius=2.0))
+    # an empty batch is an empty result, not an error
+    assert Line((0, 0), (1, 0)).project([], []).s.shape == (0,)

@@ -119,7 +119,7 @@ def test_a_sharp_reversal_without_radius_is_followed_to_the_end():
     (lambda: Current(speed=0.2, direction="north"), r"direction='north' must be a real number"),
     (lambda: Current(speed_std=[0.1, 0.2]), r"speed_std=\[0.1, 0.2\] must be a single number"),
     (lambda: Current(time_constant=0), r"time_constant=0 must be > 0"),
-    (lambda: Disturbance(std=("a", 1, 2)), r"std=\('a', 1, 2\) must hold real numbers, not strings"),
+    (lambda: Disturbance(std=("a", 1, 2)), r"std=\('a', 1, 2\) must hold real numbers only, not a string \('a'\)"),
     (lambda: Disturbance(std=True), r"std=True must be a real number, not a bool"),
     (lambda: Disturbance(time_constant=[1.0]), r"time_constant=\[1.0\] must be a single number"),
     (lambda: SensorNoise(position_std=None), r"position_std=None must be a real number"),

@@ -54,6 +54,18 @@ def as_real_array(name, value):
         raise ValueError(f"{name}={value!r} must be a real number, not {what}")
     if isinstance(value, (dict, set)):
         raise ValueError(f"{name}={value!r} must be a real number or an array of them")
+    if isinstance(value, (list, tuple)):
+        # numpy would turn [True, 1] into [1, 1] and [1, "2"] into strings: look first
+        stack = [value]
+        while stack:
+            for v in stack.pop():
+                if isinstance(v, (list, tuple)):
+                    stack.append(v)
+                else:
+                    what = _kind(v)
+                    if what is not None:
+                        raise ValueError(f"{name}={value!r} must hold real numbers only, not "
+                                         f"{what} ({v!r})")
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError):

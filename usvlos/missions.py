@@ -145,6 +145,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from usvlos._validate import as_real_array
 from usvlos.paths import Waypoints
 
 __all__ = [
@@ -264,7 +265,7 @@ def _check_latlon(lat, lon):
 
 def _origin_pair(origin):
     try:
-        o = np.asarray(origin, dtype=np.float64)
+        o = as_real_array("origin", origin)
     except (TypeError, ValueError):
         raise ValueError(f"origin={origin!r} is not a (lat, lon) pair of numbers") from None
     if o.shape != (2,):
@@ -276,11 +277,21 @@ def _origin_pair(origin):
 
 
 def _as_degrees(lat, lon):
+    for name, v in (("lat", lat), ("lon", lon)):
+        if np.size(v) and not isinstance(v, np.ndarray):
+            try:
+                as_real_array(name, v)          # no booleans or strings taken as degrees
+            except ValueError as e:
+                raise ValueError(f"lat and lon must be numbers or arrays of numbers: {e}") from None
     try:
         la = np.asarray(lat, dtype=np.float64)
         lo = np.asarray(lon, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError("lat and lon must be numbers or arrays of numbers") from None
+    for name, v in (("lat", lat), ("lon", lon)):
+        if isinstance(v, np.ndarray) and v.dtype.kind not in "iuf":
+            raise ValueError(f"lat and lon must be numbers or arrays of numbers; {name} has "
+                             f"dtype {v.dtype}")
     try:
         la, lo = np.broadcast_arrays(la, lo)
     except ValueError:
@@ -1149,6 +1160,8 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
     if not isinstance(file, (str, os.PathLike)):
         raise ValueError(f"file={file!r} must be a file name (str or os.PathLike)")
     src = os.fspath(file)
+    if os.path.isdir(src):
+        raise ValueError(f"{src!r} is a directory; a mission file is expected")
     if format is None:
         ext = os.path.splitext(src)[1].lower()
         if ext not in FORMATS:

@@ -97,6 +97,9 @@ _CORNER_EPS = 1e-9
 #: Shortest leg, chord, line or radius accepted (m): two points closer than this are one
 #: point (a 1e-12 m path is a mistake, and its tangent is rounding noise).
 MIN_LENGTH = 1e-6
+# Most samples that ``sample(ds)`` returns (160 MB of table), so that a typo in ds is an
+# error, not a memory exhaustion.
+_MAX_SAMPLES = 4_000_000
 # Relative tolerance for "the fillets exactly use up the leg".
 _FIT_RTOL = 1e-9
 
@@ -666,10 +669,12 @@ def _arc_row(cx, cy, rad, lam, th0, sweep):
 
 
 def _as_xy(name, value):
+    if np.size(value) == 0 and isinstance(value, (list, tuple, np.ndarray)):
+        return np.asarray(value, dtype=np.float64)          # an empty batch: empty results
     try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is not numeric") from None
+        a = as_real_array(name, value)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}={value!r} is not numeric: {e}") from None
     return a
 
 
@@ -819,6 +824,9 @@ class _PathBase:
         """
         ds = _finite_float("ds", ds, positive=True)
         L = self.length
+        if L / ds > _MAX_SAMPLES:
+            raise ValueError(f"ds={ds!r} m gives {L / ds:.3g} samples of the {L:.6g} m path; at most "
+                             f"{_MAX_SAMPLES:,} are allowed (ds >= {L / _MAX_SAMPLES:.3g} m)")
         n = int(math.floor(L / ds * (1.0 + 1e-12)))
         s = ds * np.arange(n + 1, dtype=np.float64)
         if self.closed:

@@ -1,6 +1,5 @@
 """Scenario validation (issue 11): what is refused, with which message, and what still runs."""
 
-import math
 
 import numpy as np
 import pytest

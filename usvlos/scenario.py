@@ -100,9 +100,9 @@ class Scenario:
     disturbance : Disturbance, optional
     noise : SensorNoise, optional
     seed : int or array of int
-        Seed of the random elements, integers in ``[0, 2**63)``. One integer gives every run of a batch the same
-        realisation (common random numbers: fair comparisons of parameters); an array gives
-        one seed per run.
+        Seed of the random elements, integers in ``[0, 2**63)``. One integer gives every
+        run of a batch the same realisation (common random numbers: fair comparisons of
+        parameters); an array gives one seed per run.
     log_rate : float, optional
         Logging rate, Hz (default: the guidance rate). Must divide the step rate.
     stop_at_end : bool

@@ -193,7 +193,8 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
     t_start : float, optional
         Start of the window of the integral and average metrics, s: within the time span of
         the samples (``t_first <= t_start < t_last`` of the longest run), else ValueError.
-        In a batch, a run that ended before ``t_start`` has NaN window metrics.
+        In a batch, a run that ended before ``t_start`` has an empty window: NaN
+        ``mean_abs_ye``, ``rms_ye`` and ``max_abs_ye``, and integrals of 0.
     eps : float
         Settling band, m (> 0).
     end_time : ndarray, optional

@@ -52,13 +52,15 @@ import pandas as pd
 from numba import types as _nbtypes
 from numba.extending import overload as _overload
 
+from usvlos._validate import as_real_array
+
 __all__ = [
     "KIND", "S0", "LEN", "X0", "Y0", "X1", "Y1", "G0", "G1", "KAPPA",
     "CX", "CY", "RAD", "LAM", "TH0", "NCOL", "LINE", "ARC",
     "ssa",
     "Projection", "PathPoint",
     "Line", "Circle", "Waypoints", "SampledCurve",
-    "lawnmower", "project",
+    "lawnmower", "project", "MIN_LENGTH",
 ]
 
 # ----------------------------------------------------------------------------
@@ -89,6 +91,15 @@ _TWO_PI = 2.0 * np.pi
 _ANGLE_EPS = 1e-12
 # Heading changes within this of pi (rad) are treated as reversals (cusps).
 _REVERSAL_EPS = 1e-9
+# A tangent jump above this (rad) between two rows is a sharp corner: the tracking
+# projection never moves back past it once it has reached it (see _project_window).
+_CORNER_EPS = 1e-9
+#: Shortest leg, chord, line or radius accepted (m): two points closer than this are one
+#: point (a 1e-12 m path is a mistake, and its tangent is rounding noise).
+MIN_LENGTH = 1e-6
+# Most samples that ``sample(ds)`` returns (160 MB of table), so that a typo in ds is an
+# error, not a memory exhaustion.
+_MAX_SAMPLES = 4_000_000
 # Relative tolerance for "the fillets exactly use up the leg".
 _FIT_RTOL = 1e-9
 
@@ -288,7 +299,7 @@ def _point_at(segments, closed, length, s):
 
 
 @numba.njit(cache=True)
-def _better(n, d2, s, i, best_d2, best_s, best_i):
+def _better(n, closed, d2, s, i, best_d2, best_s, best_i):
     """Is the candidate (squared distance ``d2`` at arc length ``s`` on row ``i``) better than
     the best so far?
 
@@ -306,7 +317,8 @@ def _better(n, d2, s, i, best_d2, best_s, best_i):
     if d2 > best_d2 + tol:
         return False
     if abs(s - best_s) <= 1e-9 * (1.0 + abs(s)):
-        return i == (best_i + 1) % n
+        # the row after best_i; on a closed path row 0 follows the last row
+        return i == best_i + 1 or (closed and i == 0 and best_i == n - 1)
     return s < best_s
 
 
@@ -333,7 +345,7 @@ def _project_global(segments, closed, length, x, y):
                 s = length
         else:
             s = segments[i, S0] + t
-        if _better(n, d2, s, i, best_d2, best_s, best_i):
+        if _better(n, closed, d2, s, i, best_d2, best_s, best_i):
             best_d2 = d2
             best_s = s
             best_i = i
@@ -346,7 +358,7 @@ def _project_global(segments, closed, length, x, y):
 
 
 @numba.njit(cache=True)
-def _window_candidate(segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t):
+def _window_candidate(segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t):
     """Closest point of row ``i`` (global arc lengths ``[gs, ge]``) within the window
     ``[a, b]``; returns the better of it and the best so far (see :func:`_better`)."""
     lo = a if a > gs else gs
@@ -359,9 +371,23 @@ def _window_candidate(segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, 
             s = hi
         else:
             s = gs + t
-        if _better(segments.shape[0], d2, s, i, best_d2, best_s, best_i):
+        if _better(segments.shape[0], closed, d2, s, i, best_d2, best_s, best_i):
             return d2, s, i, t
     return best_d2, best_s, best_i, best_t
+
+
+@numba.njit(cache=True)
+def _sharp_start(segments, closed, i):
+    """Does row ``i`` start at a sharp corner (a tangent jump of more than
+    ``_CORNER_EPS`` rad from the row before it)?"""
+    n = segments.shape[0]
+    if i == 0:
+        if not closed or n == 1:
+            return False
+        j = n - 1
+    else:
+        j = i - 1
+    return abs(_ssa1(segments[i, G0] - segments[j, G1])) > _CORNER_EPS
 
 
 @numba.njit(cache=True)
@@ -374,6 +400,11 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
     lap is never skipped or repeated.  Only the rows that overlap the window are
     visited, walking forwards and backwards from ``i_prev`` (a hint: if it does
     not contain ``s_prev`` it is found by binary search).  Ties: smallest ``s``.
+    Sharp corners latch: when ``s_prev`` lies on a row that starts at a sharp corner
+    (a tangent jump, :func:`_sharp_start`), the window starts at that corner, so a
+    vessel that has reached the outgoing leg keeps it while it turns, whatever the
+    corner angle (up to a full reversal); without the latch a vessel overshooting a
+    corner of 150 deg or more falls back onto the incoming leg and circles for ever.
 
     Returns
     -------
@@ -417,6 +448,12 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
     if (i0 < 0 or i0 >= n or segments[i0, S0] > s_loc
             or segments[i0, S0] + segments[i0, LEN] < s_loc):
         i0 = _find_segment(segments, s_loc)
+    # a sharp corner once passed is never passed back: the window starts at it (the
+    # vessel that overshoots a corner turns onto the outgoing leg, whatever the angle)
+    if _sharp_start(segments, closed, i0):
+        corner = lap * length + segments[i0, S0]
+        if a < corner:
+            a = corner
 
     best_d2 = np.inf
     best_s = 0.0
@@ -434,7 +471,7 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
         if not closed and i == n - 1:
             ge = length
         best_d2, best_s, best_i, best_t = _window_candidate(
-            segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
+            segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
         i += 1
         if i >= n:
             if not closed:
@@ -455,7 +492,7 @@ def _project_window(segments, closed, length, x, y, s_prev, i_prev, back, ahead)
         if ge < a:
             break
         best_d2, best_s, best_i, best_t = _window_candidate(
-            segments, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
+            segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t)
         i -= 1
         if i < 0:
             if not closed:
@@ -530,6 +567,8 @@ def _point_many(segments, closed, length, s):
 # validation helpers
 # ----------------------------------------------------------------------------
 def _finite_float(name, value, *, positive=False, nonnegative=False):
+    if isinstance(value, (bool, np.bool_, str, bytes)) or np.ndim(value) != 0:
+        raise ValueError(f"{name}={value!r} is not a number; a finite float is required")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -545,7 +584,7 @@ def _finite_float(name, value, *, positive=False, nonnegative=False):
 
 def _point2(name, value):
     try:
-        a = np.asarray(value, dtype=np.float64)
+        a = as_real_array(name, value)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r} is not a point; an (x, y) pair of finite floats is required") from None
     if a.shape != (2,):
@@ -562,7 +601,7 @@ def _pt(p):
 
 def _points_array(name, value, *, min_points=2):
     try:
-        a = np.array(value, dtype=np.float64)
+        a = np.array(as_real_array(name, value), dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name} is not numeric; an (n, 2) array of finite floats is required") from None
     if a.ndim != 2 or a.shape[1] != 2:
@@ -580,6 +619,12 @@ def _points_array(name, value, *, min_points=2):
     if dup.size:
         j = int(dup[0]) + 1
         raise ValueError(f"{name}[{j}]={_pt(a[j])} duplicates {name}[{j - 1}]; consecutive points must be distinct")
+    gap = np.hypot(*np.diff(a, axis=0).T)
+    short = np.flatnonzero(gap < MIN_LENGTH)
+    if short.size:
+        j = int(short[0]) + 1
+        raise ValueError(f"{name}[{j}]={_pt(a[j])} is {gap[j - 1]:.3g} m from {name}[{j - 1}]; consecutive "
+                         f"points must be at least MIN_LENGTH = {MIN_LENGTH:g} m apart")
     a.flags.writeable = False
     return a
 
@@ -624,10 +669,12 @@ def _arc_row(cx, cy, rad, lam, th0, sweep):
 
 
 def _as_xy(name, value):
+    if np.size(value) == 0 and isinstance(value, (list, tuple, np.ndarray)):
+        return np.asarray(value, dtype=np.float64)          # an empty batch: empty results
     try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is not numeric") from None
+        a = as_real_array(name, value)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}={value!r} is not numeric: {e}") from None
     return a
 
 
@@ -777,6 +824,9 @@ class _PathBase:
         """
         ds = _finite_float("ds", ds, positive=True)
         L = self.length
+        if L / ds > _MAX_SAMPLES:
+            raise ValueError(f"ds={ds!r} m gives {L / ds:.3g} samples of the {L:.6g} m path; at most "
+                             f"{_MAX_SAMPLES:,} are allowed (ds >= {L / _MAX_SAMPLES:.3g} m)")
         n = int(math.floor(L / ds * (1.0 + 1e-12)))
         s = ds * np.arange(n + 1, dtype=np.float64)
         if self.closed:
@@ -901,6 +951,9 @@ class Line(_PathBase):
         en = _point2("end", self.end)
         if st == en:
             raise ValueError(f"start={st} and end={en} are equal; a line needs two distinct points")
+        if math.hypot(en[0] - st[0], en[1] - st[1]) < MIN_LENGTH:
+            raise ValueError(f"start={st} and end={en} are less than MIN_LENGTH = {MIN_LENGTH:g} m apart; "
+                             "a line needs two distinct points")
         seg, length = _finalize([_line_row(st[0], st[1], en[0], en[1])])
         object.__setattr__(self, "start", st)
         object.__setattr__(self, "end", en)
@@ -959,6 +1012,8 @@ class Circle(_PathBase):
     def __post_init__(self):
         c = _point2("center", self.center)
         r = _finite_float("radius", self.radius, positive=True)
+        if r < MIN_LENGTH:
+            raise ValueError(f"radius={self.radius!r} is below MIN_LENGTH = {MIN_LENGTH:g} m")
         if not isinstance(self.clockwise, (bool, np.bool_)):
             raise ValueError(f"clockwise={self.clockwise!r} must be a bool")
         a0 = _finite_float("start_angle", self.start_angle)
@@ -984,10 +1039,14 @@ class Waypoints(_PathBase):
     Parameters
     ----------
     points : array_like, shape (n, 2)
-        Waypoints (NED, m), ``n >= 2``, consecutive points distinct.  Kept on the
+        Waypoints (NED, m), ``n >= 2``, consecutive points at least
+        :data:`MIN_LENGTH` apart.  Kept on the
         object (as a read-only float array).
     turn_radius : float, optional
         None (default): straight LINE legs with sharp corners (``kappa = 0``).
+        Any corner angle up to a full reversal can be followed: the tracking
+        projection latches a sharp corner once reached (see ``_project_window``),
+        so a vessel that overshoots it turns onto the outgoing leg.
         A radius ``R > 0``: each interior corner with turning angle
         ``theta = ssa(h_out - h_in)`` (``0 < |theta| < pi``) is replaced by a
         tangent arc of radius ``R`` starting and ending ``R tan(|theta|/2)`` from
@@ -1190,11 +1249,13 @@ class SampledCurve(_PathBase):
     Parameters
     ----------
     points : array_like, shape (n, 2)
-        Samples (NED, m), consecutive points distinct, no reversal (cusp).
+        Samples (NED, m), consecutive points at least :data:`MIN_LENGTH` apart, no
+        reversal (cusp).
         Kept on the object (read-only float array).
     closed : bool
-        Close the curve with the chord ``P_{n-1} -> P_0`` (omitted when the last
-        point equals the first).  A closed curve wraps like a circle.
+        Close the curve with the chord ``P_{n-1} -> P_0``.  A last point that repeats
+        the first (within :data:`MIN_LENGTH`, e.g. ``linspace(0, 2 pi)`` samples of a
+        circle) is dropped, also from ``points``.  A closed curve wraps like a circle.
 
     Examples
     --------
@@ -1216,8 +1277,9 @@ class SampledCurve(_PathBase):
         pts = _points_array("points", self.points)
         if closed:
             ring = pts
-            if np.all(pts[-1] == pts[0]):
-                ring = pts[:-1]
+            if math.hypot(*(pts[-1] - pts[0])) < MIN_LENGTH:
+                ring = pts[:-1]          # a closing point repeating the first (to rounding)
+                ring.flags.writeable = False
             if ring.shape[0] < 3:
                 raise ValueError(f"points has {ring.shape[0]} distinct point(s) around the loop; "
                                  "closed=True needs at least 3")
@@ -1269,7 +1331,7 @@ class SampledCurve(_PathBase):
         seg[:, G1] = np.where(dg == 0.0, g, g_end)
         seg[:, KAPPA] = kappa
         seg, length = _finalize(seg)
-        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "points", ring if closed else pts)
         object.__setattr__(self, "closed", closed)
         object.__setattr__(self, "segments", seg)
         object.__setattr__(self, "length", length)

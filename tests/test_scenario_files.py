@@ -13,14 +13,13 @@ SINE = 'duration = 30.0\n[path]\ntype = "sine"\nlength = 100\namplitude = 5\n'
 
 #: every law parameter that is not an angle (lengths, gains, rates, flags): a new law
 #: parameter makes the test below fail until it is put in one set or the other
-NOT_ANGLES = {"delta", "sigma", "gamma", "delta_min", "delta_max", "k_delta", "arc_min", "k",
-              "r_min", "k_line", "k_orbit", "course"}
 
 
 def test_law_angles_are_pinned_to_the_laws_fields():
-    fields = {f.name for cls in guidance.LAWS.values() for f in dataclasses.fields(cls)}
-    assert LAW_ANGLES <= fields
-    assert fields - LAW_ANGLES == NOT_ANGLES
+    """LAW_ANGLES are exactly the law parameters declared with unit="rad"."""
+    declared = {f.name for cls in guidance.BUILTIN_LAWS for f in dataclasses.fields(cls)
+                if f.metadata.get("unit") == "rad"}
+    assert LAW_ANGLES == declared
     # the angles are those whose defaults are stated in degrees in the laws (20 deg, 90 deg)
     assert guidance.VFALOS().beta_max == pytest.approx(math.radians(20.0))
     assert guidance.Nelson().chi_inf == pytest.approx(math.pi / 2)

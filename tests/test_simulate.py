@@ -154,14 +154,16 @@ def test_paper_speed_law_slows_down_off_the_path(otter):
 
 
 def test_non_finite_state_stops_with_an_error_and_keeps_the_result(otter):
-    """Run 1 starts with an absurd sway speed and overflows (cross-flow drag ~ v^2); run 0 is fine."""
+    """Run 1 sits in an absurd current and overflows (cross-flow drag ~ v^2); run 0 is fine.
+    (An absurd initial state is refused up front; the environment is the user's choice.)"""
+    cur = ul.Current(speed=np.array([0.0, 1e160]), direction=np.pi / 2)
     with pytest.raises(ul.SimulationError, match=r"run 1 became non-finite at t = 0.0") as e:
-        ul.simulate(otter, LINE, g.LOS(), duration=30.0, initial=dict(v=np.array([0.0, 1e160])))
+        ul.simulate(otter, LINE, g.LOS(), duration=30.0, current=cur)
     res = e.value.result
     assert res.status[0, 1] == -1 and res.status[1, 1] >= 1
     assert res.run(0)["t"].iloc[-1] == pytest.approx(30.0)      # the healthy run is complete
     first = res.run(1)
-    assert len(first) >= 1 and first["v"].iloc[0] == 1e160      # what was computed is kept
+    assert len(first) >= 1 and first["v"].iloc[0] == 0.0        # what was computed is kept
 
 
 @pytest.mark.parametrize("kw, name", [

@@ -17,7 +17,7 @@ from usvlos._validate import check_finite, check_positive
 from usvlos.control import ControllerParams
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
-from usvlos.vessels import Kinematic, Vessel3DOF
+from usvlos.vessels import VesselModel
 
 __all__ = ["Scenario", "INITIAL_KEYS", "ENVELOPE_FACTOR", "SEED_LIMIT"]
 
@@ -74,7 +74,7 @@ class Scenario:
 
     Parameters
     ----------
-    vessel : Vessel3DOF or Kinematic
+    vessel : VesselModel (Vessel3DOF, e.g. Otter(), or Kinematic)
     path : a path of :mod:`usvlos.paths`
     duration, dt : float
         Simulated time and integration step, s. ``dt`` is at most ``vessel.max_dt`` (the
@@ -128,9 +128,9 @@ class Scenario:
     search_window: tuple = (5.0, 5.0)
 
     def __post_init__(self):
-        if not isinstance(self.vessel, (Vessel3DOF, Kinematic)):
-            raise ValueError(f"vessel={self.vessel!r} must be a Vessel3DOF (e.g. Otter()) or "
-                             "a Kinematic model")
+        if not isinstance(self.vessel, VesselModel):
+            raise ValueError(f"vessel={self.vessel!r} must be a vessel model of usvlos.vessels "
+                             "(e.g. Otter(), Vessel3DOF(...), Kinematic())")
         if not hasattr(self.path, "segments"):
             raise ValueError(f"path={self.path!r} must be a path of usvlos.paths")
         dt = _scalar_positive("dt", self.dt)

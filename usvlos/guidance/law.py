@@ -109,7 +109,7 @@ class LawInputs(NamedTuple):
     dt: float
 
 
-def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=""):
+def param(default, *, low=None, high=None, low_open=False, high_open=False, doc="", unit=""):
     """A law parameter: its default, its allowed interval and a one-line description.
 
     Parameters
@@ -122,7 +122,10 @@ def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=
     low_open, high_open : bool
         Whether the bounds are excluded.
     doc : str
-        What the parameter means, with its unit.
+        What the parameter means.
+    unit : str
+        Its unit (``"rad"`` marks an angle: scenario files and the command line then accept
+        it in degrees as ``<name>_deg``).
 
     Examples
     --------
@@ -136,7 +139,7 @@ def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=
     >>> fields(P)[0].metadata["low"]
     0.0
     """
-    meta = dict(low=low, high=high, low_open=low_open, high_open=high_open, doc=doc,
+    meta = dict(low=low, high=high, low_open=low_open, high_open=high_open, doc=doc, unit=unit,
                 switch=isinstance(default, bool))
     return field(default=default, metadata=meta)
 
@@ -264,9 +267,11 @@ class GuidanceLaw:
     def matrix(self, n):
         """Parameters broadcast to an ``(n, len(parameter_names()))`` float array."""
         names = self.parameter_names()
+        switches = set(self.switches())
         P = np.zeros((n, len(names)))
         for j, name in enumerate(names):
-            P[:, j] = as_batch(name, getattr(self, name), n)
+            v = getattr(self, name)
+            P[:, j] = as_batch(name, np.asarray(v, dtype=float) if name in switches else v, n)
         return P
 
     def params(self):

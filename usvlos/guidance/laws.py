@@ -96,7 +96,7 @@ class ALOS(GuidanceLaw):
     delta: float = param(10.0, low=0.0, low_open=True, doc="lookahead distance Delta, m")
     gamma: float = param(0.001, low=0.0, doc="adaptation gain gamma, 1/(m s)")
     beta_max: float = param(_BETA_MAX, low=0.0, high=math.pi / 2, low_open=True, high_open=True,
-                            doc="bound of the crab-angle estimate, rad")
+                            doc="bound of the crab-angle estimate", unit="rad")
     states = ("beta_hat",)
 
     @staticmethod
@@ -203,7 +203,7 @@ class VFALOS(GuidanceLaw):
     k: float = param(0.3, low=0.0, low_open=True, doc="vector-field gain k, 1/m")
     r_min: float = param(1.0, low=0.0, doc="vector-field radius parameter r_min, m")
     beta_max: float = param(_BETA_MAX, low=0.0, high=math.pi / 2, low_open=True, high_open=True,
-                            doc="bound of the crab-angle estimate, rad")
+                            doc="bound of the crab-angle estimate", unit="rad")
     states = ("beta_hat",)
 
     def check_path(self, path):
@@ -239,7 +239,7 @@ class Nelson(GuidanceLaw):
     k_line: float = param(0.2, low=0.0, low_open=True, doc="straight-line field gain, 1/m")
     k_orbit: float = param(2.0, low=0.0, low_open=True, doc="orbit field gain")
     chi_inf: float = param(math.pi / 2, low=0.0, high=math.pi / 2, low_open=True,
-                           doc="approach angle far from a line, rad")
+                           doc="approach angle far from a line", unit="rad")
     course: bool = param(True, doc="command the course (subtract the crab angle)")
 
     @staticmethod

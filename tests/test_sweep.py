@@ -8,6 +8,7 @@ import pickle
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -39,6 +40,14 @@ def run(**kw):
 
 def same(a, b):
     pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=0.0, atol=1e-9)
+
+
+def manifest(store):
+    """The chunk records of a store's manifest (its first line is the header)."""
+    lines = Path(str(store) + ".manifest").read_text().splitlines()
+    head = json.loads(lines[0])
+    assert (head["format"], head["format_version"]) == sw.STORE_FORMAT
+    return [json.loads(line) for line in lines[1:]]
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +122,10 @@ def test_store_round_trips_exactly_and_a_complete_store_runs_nothing(reference, 
     assert len(counted.calls) == 4
     pd.testing.assert_frame_equal(first, reference, check_exact=True)
     meta = json.loads((tmp_path / "sub" / "dir" / "s.csv.meta.json").read_text())
-    assert meta["chunk_size"] == 10 and meta["n_runs"] == N_RUNS
-    assert sorted(c["index"] for c in meta["chunks"]) == [0, 1, 2, 3]
+    assert meta["chunk_size"] == 10 and meta["n_runs"] == N_RUNS and meta["n_chunks"] == 4
+    assert (meta["format"], meta["format_version"]) == ("usvlos.sweep.csv", 2)
+    assert "chunks" not in meta                               # the manifest is its own file
+    assert sorted(c["index"] for c in manifest(store)) == [0, 1, 2, 3]
     assert meta["description"]["grid"] == [[k, v] for k, v in GRID.items()]
     counted.calls.clear()
     again = run(store=store)                                  # chunk size read from the store
@@ -128,8 +139,7 @@ def test_an_interrupted_sweep_resumes_and_computes_only_the_missing_chunks(refer
     counted.interrupt_at = 3                                  # Ctrl-C during the third chunk
     with pytest.raises(KeyboardInterrupt):
         run(store=store, chunk_size=10)
-    meta = json.loads((tmp_path / "s.csv.meta.json").read_text())
-    assert [c["index"] for c in meta["chunks"]] == [0, 1]
+    assert [c["index"] for c in manifest(store)] == [0, 1]
     counted.interrupt_at = None
     counted.calls.clear()
     t = run(store=store)
@@ -158,8 +168,7 @@ def test_a_truncated_or_corrupt_chunk_is_discarded_and_recomputed(reference, tmp
     assert store.read_bytes() == data
     same(t, reference)
 
-    meta = json.loads((tmp_path / "s.csv.meta.json").read_text())
-    c1 = next(c for c in meta["chunks"] if c["index"] == 1)
+    c1 = next(c for c in manifest(store) if c["index"] == 1)
     pos = c1["offset"] + c1["nbytes"] // 2
     digit = chr(data[pos])
     bad = data[:pos] + (b"1" if digit != "1" else b"2") + data[pos + 1:]
@@ -346,13 +355,11 @@ def test_dask_distributed_executor_gives_the_same_table(reference, tmp_path):
         t = run(executor=ex, chunk_size=5, store=tmp_path / "dask.csv")
         same(t, reference)
         # resume through dask too: drop the last two chunks written
-        meta_path = tmp_path / "dask.csv.meta.json"
-        meta = json.loads(meta_path.read_text())
-        keep = meta["chunks"][:-2]
-        data = (tmp_path / "dask.csv").read_bytes()
-        (tmp_path / "dask.csv").write_bytes(data[:keep[-1]["offset"] + keep[-1]["nbytes"]])
-        meta["chunks"] = keep
-        meta_path.write_text(json.dumps(meta))
-        same(run(executor=ex, store=tmp_path / "dask.csv"), reference)
-        meta = json.loads(meta_path.read_text())
-        assert sorted(c["index"] for c in meta["chunks"]) == list(range(8))
+        store = tmp_path / "dask.csv"
+        keep = manifest(store)[:-2]
+        data = store.read_bytes()
+        store.write_bytes(data[:keep[-1]["offset"] + keep[-1]["nbytes"]])
+        lines = Path(str(store) + ".manifest").read_text().splitlines(keepends=True)
+        Path(str(store) + ".manifest").write_text("".join(lines[:-2]))
+        same(run(executor=ex, store=store), reference)
+        assert sorted(c["index"] for c in manifest(store)) == list(range(8))

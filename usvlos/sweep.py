@@ -58,13 +58,16 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import errno
 import hashlib
 import io
+import itertools
 import json
 import math
 import numbers
 import os
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -85,8 +88,10 @@ except ImportError:                      # pragma: no cover
 
 __all__ = ["sweep", "default_chunk_size", "SweepError", "STORE_FORMAT"]
 
-#: name and version of the store layout, written into every store's metadata
-STORE_FORMAT = ("usvlos.sweep.csv", 1)
+#: name and version of the store layout, written into every store's metadata and manifest
+STORE_FORMAT = ("usvlos.sweep.csv", 2)
+_READABLE_VERSIONS = (1, 2)   # format 1: the manifest inside the metadata (read, converted)
+_FSYNC_SECONDS = 5.0          # fsync the rows and the manifest at least this often
 
 _CHUNK_STEPS = 2_000_000      # integration steps (runs x steps) per chunk: ~0.5-1 s of work
 _CHUNK_MIN = 50               # runs
@@ -95,6 +100,12 @@ _CHUNK_TARGET_COUNT = 8       # at least this many chunks (executor balance, res
 _CHUNK_MEMORY = 256 * 2 ** 20  # bytes of log and metric temporaries per chunk
 _MEMORY_PER_LOGGED_VALUE = 2 * 8   # bytes: the float64 log and the metrics' temporaries
 _SEED_LIMIT = 2 ** 53         # seeds stay exact in float64 tables (CSV readers, pandas)
+_TABLE_BYTES_PER_VALUE = 4 * 8     # bytes per table cell held at the peak: the chunks'
+#                                    frames, their concatenation, the sorted table, the grid
+_TABLE_MEMORY_FRACTION = 0.5  # a sweep's table may take at most this share of the memory
+_RUN_STEP_SECONDS = 0.3e-6    # s per run-step, in this process on the 2-core reference
+#                               machine (measured 0.15-0.32 us, Otter + autopilot + VFALOS)
+_LARGE_SWEEP_SECONDS = 600.0  # warn before a sweep estimated to take longer than this
 
 
 class SweepError(RuntimeError):
@@ -167,8 +178,37 @@ def _law_fields(cls):
     return tuple(f.name for f in dataclasses.fields(cls) if f.init)
 
 
-def _check_grid(cls, grid):
+def _flags(cls):
+    """The law's on/off parameters (a bool default): they take True or False only."""
+    return {f.name for f in dataclasses.fields(cls) if f.init and isinstance(f.default, bool)}
+
+
+def _is_bool(x):
+    return isinstance(x, (bool, np.bool_))
+
+
+def _count(v, what, limit):
+    """len(v) for a sized input, refused above ``limit`` before anything is allocated (a
+    ``range(10**20)`` has no len() in Python); None for an unsized iterable."""
+    if isinstance(v, range):
+        n = (v.stop - v.start + v.step - (1 if v.step > 0 else -1)) // v.step
+        n = max(0, n)
+    elif isinstance(v, np.ndarray):
+        n = v.size
+    elif hasattr(v, "__len__"):
+        n = len(v)
+    else:
+        return None
+    if n > limit:
+        raise ValueError(f"{what} has {n:,} values; the sweep's table would not fit in memory "
+                         f"(at most {limit:,} runs here, see the size check of sweep()); "
+                         "split the sweep")
+    return n
+
+
+def _check_grid(cls, grid, limit):
     allowed = _law_fields(cls)
+    flags = _flags(cls)
     if not isinstance(grid, dict):
         raise ValueError(f"grid={grid!r} must be a dict of {cls.name} parameter -> 1-D "
                          f"sequence of values; parameters: {list(allowed)}")
@@ -181,16 +221,36 @@ def _check_grid(cls, grid):
                          f"{list(allowed)}")
     names, values = [], []
     for name, v in grid.items():
-        if isinstance(v, (str, bytes)) or np.ndim(v) != 1:
+        if isinstance(v, (str, bytes, dict, set, frozenset)):
+            raise ValueError(f"grid[{name!r}]={v!r} must be a 1-D sequence of numbers (a list, "
+                             "tuple, range or array, in the order to run them)")
+        _count(v, f"grid[{name!r}]", limit)
+        if np.ndim(v) != 1:
             raise ValueError(f"grid[{name!r}]={v!r} must be a 1-D sequence of numbers (put a "
                              "constant parameter in fixed=)")
+        raw = np.asarray(v)
+        if raw.dtype.kind == "O":
+            odd = [x for x in raw.tolist() if _is_bool(x) or not isinstance(x, numbers.Real)]
+        elif raw.dtype.kind in "iuf":
+            odd = ([x for x in v if _is_bool(x)] if not isinstance(v, (np.ndarray, range))
+                   else [])
+        elif raw.dtype.kind == "b":
+            odd = raw.tolist()
+        else:
+            odd = raw.tolist()[:1]
+        if name in flags:
+            if not all(_is_bool(x) for x in raw.tolist()):
+                raise ValueError(f"grid[{name!r}]={v!r}: {name} is an on/off parameter of "
+                                 f"{cls.name}; its values must be True or False")
+        elif odd:
+            raise ValueError(f"grid[{name!r}]={v!r} must be a 1-D sequence of real numbers; "
+                             f"{odd[:4]} {'is' if len(odd) == 1 else 'are'} not (booleans and "
+                             "strings are not numbers here)")
         try:
             a = np.array(v, dtype=float)
         except (TypeError, ValueError):
             raise ValueError(f"grid[{name!r}]={v!r} must be a 1-D sequence of real "
                              "numbers") from None
-        if np.iscomplexobj(np.asarray(v)):
-            raise ValueError(f"grid[{name!r}]={v!r} must be real numbers")
         if a.size == 0:
             raise ValueError(f"grid[{name!r}] is empty; give at least one value")
         if not np.all(np.isfinite(a)):
@@ -207,6 +267,7 @@ def _check_grid(cls, grid):
 
 def _check_fixed(cls, fixed, names):
     allowed = _law_fields(cls)
+    flags = _flags(cls)
     fixed = {} if fixed is None else fixed
     if not isinstance(fixed, dict):
         raise ValueError(f"fixed={fixed!r} must be a dict of {cls.name} parameter -> value")
@@ -226,6 +287,12 @@ def _check_fixed(cls, fixed, names):
         if np.ndim(v) != 0 or isinstance(v, (str, bytes)):
             raise ValueError(f"fixed[{f.name!r}]={v!r} must be a scalar (sweep a parameter "
                              "through grid=)")
+        if f.name in flags:
+            if not _is_bool(v):
+                raise ValueError(f"fixed[{f.name!r}]={v!r}: {f.name} is an on/off parameter "
+                                 f"of {cls.name}; give True or False")
+        elif _is_bool(v) or isinstance(v, np.ndarray) and v.dtype.kind == "b":
+            raise ValueError(f"fixed[{f.name!r}]={v!r} must be a real number, not a boolean")
         try:
             fv = float(v)
         except (TypeError, ValueError):
@@ -236,32 +303,121 @@ def _check_fixed(cls, fixed, names):
     return out
 
 
-def _check_seeds(seeds, scenario):
+_SEEDS_ALLOWED = "integers 0 <= seed < 2**53, each once (exact in float tables)"
+
+
+def _check_seeds(seeds, scenario, limit):
+    """The seeds as an int64 array; ``limit``: the most seeds the sweep can hold."""
     if seeds is None:
         s = np.asarray(scenario.seed)
         seeds = [int(scenario.seed)] if s.ndim == 0 else s.tolist()
     elif np.ndim(scenario.seed) == 1:
         raise ValueError(f"seeds={seeds!r} and the scenario's seed array "
                          f"{np.asarray(scenario.seed).tolist()} both give seeds; give one of them")
-    if isinstance(seeds, (str, bytes)) or np.ndim(seeds) > 1:
-        raise ValueError(f"seeds={seeds!r} must be a 1-D sequence of non-negative integers")
-    try:
-        seeds = list(seeds) if np.ndim(seeds) == 1 or not np.isscalar(seeds) else [seeds]
-    except TypeError:
-        raise ValueError(f"seeds={seeds!r} must be a sequence of non-negative integers") from None
+    if isinstance(seeds, (str, bytes, dict, set, frozenset)):
+        raise ValueError(f"seeds={seeds!r} must be an ordered 1-D sequence (list, tuple, "
+                         f"range, array) of {_SEEDS_ALLOWED}")
+    if isinstance(seeds, range):                     # checked without enumerating it
+        n = _count(seeds, f"seeds={seeds!r}", limit)
+        if n == 0:
+            raise ValueError(f"seeds={seeds!r} is empty; give at least one seed")
+        lo, hi = min(seeds[0], seeds[-1]), max(seeds[0], seeds[-1])
+        if lo < 0 or hi >= _SEED_LIMIT:
+            raise ValueError(f"seeds={seeds!r} spans {lo} to {hi}; allowed: {_SEEDS_ALLOWED}")
+        return np.arange(seeds.start, seeds.stop, seeds.step, dtype=np.int64)
+    if isinstance(seeds, numbers.Integral) or isinstance(seeds, np.ndarray) and seeds.ndim == 0:
+        seeds = [seeds.item() if isinstance(seeds, np.ndarray) else seeds]
+    elif isinstance(seeds, np.ndarray):
+        if seeds.ndim != 1:
+            raise ValueError(f"seeds={seeds!r} must be a 1-D sequence of {_SEEDS_ALLOWED}")
+        _count(seeds, "seeds", limit)
+        if seeds.dtype.kind not in "iuO":
+            raise ValueError(f"seeds has dtype {seeds.dtype} ({seeds[:4].tolist()} ...); "
+                             f"allowed: {_SEEDS_ALLOWED}")
+        seeds = list(seeds)
+    else:
+        _count(seeds, "seeds", limit)
+        try:
+            seeds = list(itertools.islice(iter(seeds), limit + 1))
+        except TypeError:
+            raise ValueError(f"seeds={seeds!r} must be a 1-D sequence of "
+                             f"{_SEEDS_ALLOWED}") from None
+        if len(seeds) > limit:
+            raise ValueError(f"seeds gives more than {limit:,} seeds; the sweep's table would "
+                             "not fit in memory; split the sweep")
     if not seeds:
         raise ValueError("seeds is empty; give at least one non-negative integer seed")
-    bad = [s for s in seeds if not isinstance(s, numbers.Integral) or isinstance(s, (bool, np.bool_))
+    bad = [s for s in seeds if not isinstance(s, numbers.Integral) or _is_bool(s)
            or not 0 <= int(s) < _SEED_LIMIT]
     if bad:
-        raise ValueError(f"seeds has {bad[:8]}; allowed: integers 0 <= seed < 2**53 (so "
-                         "that they stay exact in float tables)")
+        raise ValueError(f"seeds has {bad[:8]}; allowed: {_SEEDS_ALLOWED}")
     out = np.array([int(s) for s in seeds], dtype=np.int64)
     uniq, counts = np.unique(out, return_counts=True)
     if np.any(counts > 1):
         raise ValueError(f"seeds has duplicate values {uniq[counts > 1].tolist()}; each seed "
                          "must appear once")
     return out
+
+
+def _memory_bytes():
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):   # pragma: no cover - not POSIX
+        return 8 * 2 ** 30
+
+
+def _max_runs(n_columns):
+    """The most runs whose table fits in the memory budget of a sweep (the table is held in
+    memory; see :data:`_TABLE_BYTES_PER_VALUE`)."""
+    return max(1, int(_memory_bytes() * _TABLE_MEMORY_FRACTION)
+               // (n_columns * _TABLE_BYTES_PER_VALUE))
+
+
+def _check_size(names, values, n_seeds, n_columns, scenario):
+    """Refuse a sweep whose table cannot fit in memory; warn before a very long one."""
+    n_runs = math.prod(v.size for v in values) * n_seeds
+    shape = " x ".join(f"{v.size} {n}" for n, v in zip(names, values)) + f" x {n_seeds} seeds"
+    table = n_runs * n_columns * _TABLE_BYTES_PER_VALUE
+    if n_runs > _max_runs(n_columns):
+        raise ValueError(f"grid x seeds = {shape} = {n_runs:,} runs; their table would need "
+                         f"about {table / 2 ** 30:.1f} GiB, more than {_TABLE_MEMORY_FRACTION:.0%} "
+                         f"of this machine's {_memory_bytes() / 2 ** 30:.1f} GiB: split the "
+                         "sweep (fewer grid values or seeds per call, one store each)")
+    steps = n_runs * (scenario.nsteps + 1)
+    seconds = steps * _RUN_STEP_SECONDS
+    if seconds > _LARGE_SWEEP_SECONDS:
+        warnings.warn(f"a large sweep: grid x seeds = {shape} = {n_runs:,} runs of "
+                      f"{scenario.nsteps + 1:,} steps ({steps:.2e} run-steps), a table of "
+                      f"about {table / 2 ** 20:,.0f} MiB; estimated {_duration(seconds)} in "
+                      f"this process at {_RUN_STEP_SECONDS * 1e6:.2f} us per run-step (the "
+                      "reference machine, 2 cores). With store=..., it can be stopped and "
+                      "resumed.", UserWarning, stacklevel=3)
+    return n_runs
+
+
+def _duration(seconds):
+    if seconds < 3600:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 86400 * 2:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
+def _check_store_path(store):
+    if not isinstance(store, (str, os.PathLike)) or not str(store).lower().endswith(".csv"):
+        raise ValueError(f"store={store!r} must be None or the path of a .csv file")
+    path = Path(store)
+    for p in (path, Path(str(path) + ".meta.json"), Path(str(path) + ".manifest")):
+        if p.is_dir():
+            raise ValueError(f"store={str(store)!r}: {str(p)!r} is a directory; a store is "
+                             "the path of a .csv file (its metadata and manifest sit beside it)")
+    for folder in path.parents:          # the nearest existing ancestor must be a folder
+        if folder.exists():
+            if not folder.is_dir():
+                raise ValueError(f"store={str(store)!r}: {str(folder)!r} is a file, not a "
+                                 "folder; choose a path in a folder")
+            break
+    return path
 
 
 def _check_scenario(scenario):
@@ -435,6 +591,9 @@ class _MemoryStore:
     def write(self, index, frame):
         self.frames[index] = frame
 
+    def flush(self):
+        pass
+
     def read(self):
         if not self.frames:
             return pd.DataFrame({c: [] for c in self.columns})
@@ -444,52 +603,166 @@ class _MemoryStore:
         pass
 
 
-class _CsvStore:
-    """Rows in NAME.csv (append only), fingerprint and manifest in NAME.csv.meta.json."""
+def _csv_bytes(frame):
+    """The rows of ``frame`` as CSV bytes, exactly as ``frame.to_csv(header=False,
+    index=False, lineterminator="\\n")`` writes them (integers in decimal, floats as their
+    shortest round-trip ``repr``, NaN as an empty field) but about three times faster:
+    each distinct value of a column is formatted once."""
+    fields = []
+    for name in frame.columns:
+        a = frame[name].to_numpy()
+        if a.dtype.kind in "iu":
+            fields.append(list(map(str, a.tolist())))
+            continue
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        bits, inverse = np.unique(a.view(np.int64), return_inverse=True)   # -0.0 != 0.0
+        if 2 * bits.size <= a.size:
+            text = [_float_text(x) for x in bits.view(np.float64).tolist()]
+            fields.append([text[j] for j in inverse.tolist()])
+        else:
+            fields.append([_float_text(x) for x in a.tolist()])
+    return ("\n".join(map(",".join, zip(*fields))) + "\n").encode("ascii")
 
-    def __init__(self, path, description, columns, n_runs):
+
+def _float_text(x):
+    return "" if x != x else float.__repr__(x)
+
+
+def _write_json(path, obj):
+    """Write ``obj`` as JSON atomically: a temporary file, fsync, ``os.replace``, fsync the
+    folder. Dicts two levels deep are laid out one key a line, anything deeper (the scenario,
+    the grid and seed lists) compactly, so that a million grid values cost ~20 bytes each."""
+    def dump(o, depth):
+        if isinstance(o, dict) and o and depth < 2:
+            pad = " " * (depth + 1)
+            items = ",\n".join(f"{pad}{json.dumps(k)}: {dump(v, depth + 1)}" for k, v in o.items())
+            return "{\n" + items + "\n" + " " * depth + "}"
+        return json.dumps(o, separators=(",", ":"), allow_nan=True)
+
+    _replace_file(path, (dump(obj, 0) + "\n").encode())
+
+
+def _write_all(fd, data, offset):
+    view = memoryview(data)
+    pos = 0
+    while pos < len(data):
+        pos += os.pwrite(fd, view[pos:], offset + pos)
+
+
+class _CsvStore:
+    """NAME.csv (rows, append only), NAME.csv.meta.json (description, written once) and
+    NAME.csv.manifest (one line per complete chunk, append only); see the module docstring."""
+
+    def __init__(self, path, description, fingerprint, columns, n_runs):
         self.path = Path(path)
         self.meta_path = Path(str(self.path) + ".meta.json")
+        self.manifest_path = Path(str(self.path) + ".manifest")
         self.description = description
-        self.fingerprint = _fingerprint(description)
+        self.fingerprint = fingerprint
         self.columns = columns
         self.n_runs = n_runs
         self.header = (",".join(columns) + "\n").encode()
-        self.fd = None
+        self.manifest_header = (json.dumps({"format": STORE_FORMAT[0],
+                                            "format_version": STORE_FORMAT[1],
+                                            "fingerprint": fingerprint},
+                                           separators=(",", ":")) + "\n").encode()
+        self.fd = None               # the data file (locked)
+        self.manifest_fd = None      # the manifest, O_APPEND (writing only)
+        self.writable = False
         self.meta = None
+        self.chunks = []             # verified manifest records, in file order
+        self.stored_end = 0          # bytes of the data file written before this call
+        self.end = 0                 # bytes of the data file that are verified or written
+        self.frames = {}             # chunks computed by this call
+        self.unsynced = False
+        self.last_sync = time.monotonic()
+
+    @property
+    def name(self):
+        return str(self.path)
 
     # -- opening -------------------------------------------------------------------------
     def open(self, chunk_size, default):
-        """Lock, check the fingerprint, verify the chunks; return the chunk size to use."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        """Check the fingerprint, verify the chunks; return the chunk size to use.
+
+        A store that exists is first opened read-only under a shared lock: a complete and
+        intact store is read without write access (read-only file systems, other users'
+        files). Otherwise it is reopened for writing under an exclusive lock, checked again
+        and repaired, and the missing chunks are appended.
+        """
         try:
-            self._lock()
+            why = None
             if self.meta_path.exists():
-                chunk_size = self._resume(chunk_size)
-            else:
-                if os.fstat(self.fd).st_size > 0:
-                    raise ValueError(f"store={str(self.path)!r} exists but has no metadata "
-                                     f"{self.meta_path.name}: it was not written by sweep() "
-                                     "or its metadata was lost; delete it or choose another "
-                                     "store")
-                chunk_size = chunk_size or default
-                self.meta = self._new_meta(chunk_size)
-                self._write_meta()       # metadata first: a bare header is never left alone
-                self._write_header()
+                state = self._inspect(chunk_size, writable=False)
+                if state is not None and state["complete"]:
+                    self._adopt(state)
+                    return self.meta["chunk_size"]
+                why = "it is incomplete" if state is None else state["why"]
+                self.close()
+            return self._open_for_writing(chunk_size, default, why)
         except BaseException:
             self.close()
             raise
-        return chunk_size
 
-    def _lock(self):
+    def _open_data(self, writable, why):
+        flags = os.O_RDWR | os.O_CREAT if writable else os.O_RDONLY
+        try:
+            return os.open(self.path, flags, 0o644)
+        except FileNotFoundError:
+            if writable:
+                raise
+            return None
+        except (PermissionError, OSError) as e:
+            if not isinstance(e, PermissionError) and e.errno not in (errno.EROFS, errno.EACCES,
+                                                                      errno.EPERM):
+                raise
+            if not writable:
+                raise ValueError(f"store={self.name!r} cannot be read: {e.strerror}") from None
+            if why is None:
+                raise ValueError(f"store={self.name!r} cannot be created: {e.strerror}; choose "
+                                 "a folder you can write to") from None
+            raise ValueError(f"store={self.name!r} needs to be written ({why}) but cannot be: "
+                             f"{e.strerror}; a complete store is read without write access, "
+                             "this one must be completed where it can be written") from None
+
+    def _lock(self, writable):
         if fcntl is None:                # pragma: no cover
             return
         try:
-            fcntl.lockf(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.lockf(self.fd, (fcntl.LOCK_EX if writable else fcntl.LOCK_SH) | fcntl.LOCK_NB)
         except OSError:
-            raise ValueError(f"store={str(self.path)!r} is being written by another sweep "
+            raise ValueError(f"store={self.name!r} is being written by another sweep "
                              "(it is locked); wait for it or choose another store") from None
+
+    def _open_for_writing(self, chunk_size, default, why):
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise ValueError(f"store={self.name!r}: its folder cannot be created: "
+                             f"{e.strerror}") from None
+        self.fd = self._open_data(True, why)
+        self.writable = True
+        self._lock(True)
+        if self.meta_path.exists():
+            state = self._inspect(chunk_size, writable=True)
+            self._repair(state)
+            self._adopt(state)
+        else:
+            if os.fstat(self.fd).st_size > 0:
+                raise ValueError(f"store={self.name!r} exists but has no metadata "
+                                 f"{self.meta_path.name}: it was not written by sweep() "
+                                 "or its metadata was lost; delete it or choose another "
+                                 "store")
+            # manifest, then metadata, then the header: a bare header is never left alone,
+            # and a manifest beside a metadata file always belongs to it
+            _replace_file(self.manifest_path, self.manifest_header)
+            self.meta = self._new_meta(chunk_size or default)
+            _write_json(self.meta_path, self.meta)
+            _write_all(self.fd, self.header, 0)
+            os.fsync(self.fd)
+            self.stored_end = self.end = len(self.header)
+        self.manifest_fd = os.open(self.manifest_path, os.O_WRONLY | os.O_APPEND)
+        return self.meta["chunk_size"]
 
     def _new_meta(self, chunk_size):
         import numba
@@ -497,119 +770,237 @@ class _CsvStore:
         return {
             "format": STORE_FORMAT[0], "format_version": STORE_FORMAT[1],
             "fingerprint": self.fingerprint, "data_file": self.path.name,
+            "manifest_file": self.manifest_path.name,
             "columns": list(self.columns), "n_runs": self.n_runs, "chunk_size": chunk_size,
             "n_chunks": -(-self.n_runs // chunk_size),
             "versions": {"usvlos": usvlos.__version__, "numpy": np.__version__,
                          "pandas": pd.__version__, "numba": numba.__version__,
                          "python": sys.version.split()[0]},
             "description": self.description,
-            "chunks": [],
         }
 
-    def _resume(self, chunk_size):
-        name = str(self.path)
+    def _read_meta(self, chunk_size):
         try:
-            meta = json.loads(self.meta_path.read_text())
-            ok = (meta.get("format"), meta.get("format_version")) == STORE_FORMAT
-        except (OSError, ValueError):
-            ok = False
-        if not ok:
-            raise ValueError(f"store={name!r}: its metadata {self.meta_path.name} is not a "
-                             f"readable {STORE_FORMAT[0]} v{STORE_FORMAT[1]} file; delete the "
-                             "store and its metadata to start over, or choose another store")
-        if meta["fingerprint"] != self.fingerprint:
+            meta = json.loads(self.meta_path.read_bytes())
+            fmt, version = meta.get("format"), meta.get("format_version")
+        except (OSError, ValueError, AttributeError):
+            fmt = version = None
+        if fmt != STORE_FORMAT[0] or version not in _READABLE_VERSIONS:
+            known = " or ".join(f"v{v}" for v in _READABLE_VERSIONS)
+            found = (f" (it says {fmt!r} v{version!r})" if fmt is not None or version is not None
+                     else "")
+            raise ValueError(f"store={self.name!r}: its metadata {self.meta_path.name} is not a "
+                             f"readable {STORE_FORMAT[0]} {known} file{found}; delete the store "
+                             "and its metadata to start over, or choose another store")
+        if meta.get("fingerprint") != self.fingerprint:
             diff = _differences(meta.get("description", {}), self.description)
-            raise ValueError(f"store={name!r} holds a different sweep (differs in: "
+            raise ValueError(f"store={self.name!r} holds a different sweep (differs in: "
                              f"{', '.join(diff) or 'its description'}; fingerprint "
-                             f"{meta['fingerprint'][:12]} != {self.fingerprint[:12]}); results "
-                             "are never mixed: choose another store, or delete it and "
+                             f"{str(meta.get('fingerprint'))[:12]} != {self.fingerprint[:12]}); "
+                             "results are never mixed: choose another store, or delete it and "
                              f"{self.meta_path.name} to start over")
         if chunk_size is not None and chunk_size != meta["chunk_size"]:
-            raise ValueError(f"chunk_size={chunk_size!r}: store={name!r} was written with "
+            raise ValueError(f"chunk_size={chunk_size!r}: store={self.name!r} was written with "
                              f"chunk_size={meta['chunk_size']}; resume with that (or None)")
-        self.meta = meta
-        self._verify()
-        return meta["chunk_size"]
+        return meta
 
-    def _verify(self):
-        """Keep the chunks that are wholly on disk; cut off everything after the first bad one."""
+    def _read_manifest(self):
+        """The manifest's records up to the first line that is not a whole, valid record;
+        with each its byte end in the manifest. None: no manifest of this sweep."""
+        try:
+            raw = self.manifest_path.read_bytes()
+        except FileNotFoundError:
+            return None
+        if not raw.startswith(self.manifest_header):
+            return None
+        records, pos = [], len(self.manifest_header)
+        while True:
+            nl = raw.find(b"\n", pos)
+            if nl < 0:
+                break
+            try:
+                rec = json.loads(raw[pos:nl])
+                ok = (isinstance(rec, dict) and set(rec) == _RECORD_KEYS
+                      and all(isinstance(rec[k], int) and not isinstance(rec[k], bool)
+                              for k in _RECORD_KEYS - {"sha256"})
+                      and isinstance(rec["sha256"], str))
+            except ValueError:
+                ok = False
+            if not ok:
+                break
+            records.append(rec)
+            pos = nl + 1
+        return records
+
+    def _inspect(self, chunk_size, writable):
+        """Read the metadata and manifest and verify the data file against them.
+
+        Returns a dict: ``complete`` (nothing to compute, nothing to repair), ``why`` (what
+        needs writing), ``meta``, ``keep`` (the verified records), ``end`` (bytes they cover),
+        ``size``, ``lost`` (indices of records discarded) and ``manifest_ok``; or None when
+        the data file does not exist (opened read-only).
+        """
+        meta = self._read_meta(chunk_size)
+        if not writable:
+            self.fd = self._open_data(False, None)
+            if self.fd is None:
+                return None
+            self._lock(False)
+        if meta["format_version"] == 1:
+            records, manifest_ok = list(meta.get("chunks", [])), False
+        else:
+            records = self._read_manifest()
+            manifest_ok = records is not None
+            records = records or []
         size = os.fstat(self.fd).st_size
         head = os.pread(self.fd, len(self.header), 0)
-        chunks = self.meta["chunks"]
+        n_chunks, per = meta["n_chunks"], meta["chunk_size"]
+        keep, end, seen = [], 0, set()
         if head != self.header:
             if not self.header.startswith(head):
-                raise ValueError(f"store={str(self.path)!r}: its header {head[:200]!r} does not "
+                raise ValueError(f"store={self.name!r}: its header {head[:200]!r} does not "
                                  f"match its metadata {self.meta_path.name}; delete both to "
                                  "start over")
-            keep, end = [], 0            # empty or truncated inside the header
         else:
-            keep, end = [], len(self.header)
-            for c in chunks:
-                if (c["offset"] != end or c["offset"] + c["nbytes"] > size
-                        or hashlib.sha256(os.pread(self.fd, c["nbytes"], c["offset"])).hexdigest()
-                        != c["sha256"]):
+            end = len(self.header)
+            for c in records:
+                if (not isinstance(c, dict) or not isinstance(i := c.get("index"), int)
+                        or not 0 <= i < n_chunks or i in seen
+                        or c.get("rows") != min(per, self.n_runs - i * per)
+                        or c.get("offset") != end or not isinstance(c.get("nbytes"), int)
+                        or not 0 < c["nbytes"] <= size - end
+                        or hashlib.sha256(os.pread(self.fd, c["nbytes"], end)).hexdigest()
+                        != c.get("sha256")):
                     break
                 keep.append(c)
+                seen.add(i)
                 end += c["nbytes"]
-        lost = [c["index"] for c in chunks[len(keep):]]
+        lost = [c.get("index") if isinstance(c, dict) else c for c in records[len(keep):]]
+        manifest_ok = manifest_ok and not lost
+        if manifest_ok and meta["format_version"] != 1:   # no partial or stray line after them
+            manifest_ok = (self.manifest_path.stat().st_size == len(self.manifest_header)
+                           + sum(len(_record_line(c)) for c in keep))
+        complete = (len(keep) == n_chunks and size == end and manifest_ok) or (
+            meta["format_version"] == 1 and len(keep) == n_chunks and size == end and not lost)
+        if len(keep) < n_chunks:
+            why = f"it holds {len(keep)} of its {n_chunks} chunks"
+        else:
+            why = "it needs repair (stray bytes or manifest lines)"
+        return dict(complete=complete, why=why, meta=meta, keep=keep, end=end, size=size,
+                    lost=lost, manifest_ok=manifest_ok)
+
+    def _repair(self, state):
+        """Cut what is not verified, then write the manifest anew when it is not exactly the
+        verified records (a format-1 store is converted to the current format here)."""
+        end, lost, size = state["end"], state["lost"], state["size"]
         if lost or size != end:
             what = (f"chunks {lost} (truncated or corrupt) and everything written after them"
                     if lost else f"{size - end} bytes of an incomplete chunk")
-            warnings.warn(f"store={str(self.path)!r}: discarding {what}; they are recomputed",
-                          UserWarning, stacklevel=4)
+            warnings.warn(f"store={self.name!r}: discarding {what}; they are recomputed",
+                          UserWarning, stacklevel=5)
+        if size != end:
             os.ftruncate(self.fd, end)
-            if end == 0:
-                self._write_header()
+        if end < len(self.header):       # empty, or stopped inside the header
+            _write_all(self.fd, self.header, 0)
+            state["end"] = len(self.header)
+        if size != end or end < len(self.header):
             os.fsync(self.fd)
-            if lost:
-                self.meta["chunks"] = keep
-                self._write_meta()
+        if not state["manifest_ok"]:
+            _replace_file(self.manifest_path, self.manifest_header
+                              + b"".join(_record_line(c) for c in state["keep"]))
+        if state["meta"]["format_version"] != STORE_FORMAT[1]:
+            meta = {k: v for k, v in state["meta"].items() if k != "chunks"}
+            meta.update(format_version=STORE_FORMAT[1], manifest_file=self.manifest_path.name)
+            _write_json(self.meta_path, meta)
+            state["meta"] = meta
+
+    def _adopt(self, state):
+        self.meta = state["meta"]
+        self.chunks = list(state["keep"])
+        self.stored_end = self.end = state["end"]
 
     # -- writing -------------------------------------------------------------------------
-    def _write_header(self):
-        os.ftruncate(self.fd, 0)
-        os.pwrite(self.fd, self.header, 0)
-        os.fsync(self.fd)
-
-    def _write_meta(self):
-        tmp = self.meta_path.with_name(f".{self.meta_path.name}.{os.getpid()}.tmp")
-        with open(tmp, "w") as f:
-            json.dump(self.meta, f, indent=1, allow_nan=True)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.meta_path)
-        _fsync_dir(self.meta_path.parent)
-
     @property
     def done(self):
-        return frozenset(c["index"] for c in self.meta["chunks"])
+        return frozenset(c["index"] for c in self.chunks)
 
     def write(self, index, frame):
-        data = frame.to_csv(header=False, index=False, lineterminator="\n").encode()
-        offset = os.fstat(self.fd).st_size
-        view = memoryview(data)
-        pos = 0
-        while pos < len(data):
-            pos += os.pwrite(self.fd, view[pos:], offset + pos)
-        os.fsync(self.fd)
-        self.meta["chunks"].append({"index": int(index), "offset": offset, "nbytes": len(data),
-                                    "rows": len(frame), "sha256": hashlib.sha256(data).hexdigest()})
-        self._write_meta()
+        data = _csv_bytes(frame)
+        _write_all(self.fd, data, self.end)
+        record = {"index": int(index), "offset": self.end, "nbytes": len(data),
+                  "rows": len(frame), "sha256": hashlib.sha256(data).hexdigest()}
+        line = _record_line(record)
+        written = os.write(self.manifest_fd, line)   # O_APPEND: one write, one line
+        if written != len(line):                       # pragma: no cover - regular files
+            os.write(self.manifest_fd, line[written:])
+        self.end += len(data)
+        self.chunks.append(record)
+        self.frames[index] = frame
+        self.unsynced = True
+        if time.monotonic() - self.last_sync >= _FSYNC_SECONDS:
+            self.flush()
+
+    def flush(self):
+        """fsync the data, then the manifest (a record never names rows not on disk for
+        long; the verification on resume catches whatever a power cut reorders)."""
+        if self.writable and self.unsynced:
+            os.fsync(self.fd)
+            os.fsync(self.manifest_fd)
+            self.unsynced = False
+        self.last_sync = time.monotonic()
 
     def read(self):
-        size = os.fstat(self.fd).st_size
-        raw = os.pread(self.fd, size, 0)          # through the locked descriptor
-        dtypes = {c: "float64" for c in self.columns}
-        dtypes.update(run="int64", seed="int64")
-        # exact float round trip: pandas >= 3 parses exactly by default (and deprecates the
-        # option), older pandas needs float_precision="round_trip"
-        exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-        return pd.read_csv(io.BytesIO(raw), dtype=dtypes, **exact)
+        parts = []
+        if self.stored_end > len(self.header):    # rows stored before this call
+            raw = os.pread(self.fd, self.stored_end, 0)   # through the locked descriptor
+            dtypes = {c: "float64" for c in self.columns}
+            dtypes.update(run="int64", seed="int64")
+            # exact float round trip: pandas >= 3 parses exactly by default (and deprecates
+            # the option), older pandas needs float_precision="round_trip"
+            exact = ({} if int(pd.__version__.split(".")[0]) >= 3
+                     else {"float_precision": "round_trip"})
+            parts.append(pd.read_csv(io.BytesIO(raw), dtype=dtypes, **exact))
+        parts += [self.frames[i] for i in sorted(self.frames)]
+        if not parts:                             # pragma: no cover - n_runs >= 1
+            return pd.DataFrame({c: [] for c in self.columns})
+        return parts[0] if len(parts) == 1 else pd.concat(parts, ignore_index=True)
 
     def close(self):
-        if self.fd is not None:
-            os.close(self.fd)            # also releases the lock
-            self.fd = None
+        for attr in ("manifest_fd", "fd"):        # the data file last: it holds the lock
+            fd = getattr(self, attr)
+            if fd is None:
+                continue
+            try:
+                if self.writable and self.unsynced:
+                    os.fsync(fd)
+            except OSError:                       # pragma: no cover - best effort on errors
+                pass
+            os.close(fd)
+            setattr(self, attr, None)
+        self.unsynced = False
+
+
+def _record_line(record):
+    return (json.dumps({k: record[k] for k in _RECORD_ORDER}, separators=(",", ":"))
+            + "\n").encode()
+
+
+def _replace_file(path, data):
+    """Replace ``path`` by ``data`` atomically (temporary file, fsync, rename, fsync folder)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    _fsync_dir(path.parent)
+
+
+_RECORD_ORDER = ("index", "offset", "nbytes", "rows", "sha256")
+_RECORD_KEYS = frozenset(_RECORD_ORDER)
 
 
 def _fsync_dir(path):
@@ -703,15 +1094,20 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     >>> again.equals(first), again.equals(table)
     (True, True)
     >>> sorted(p.name for p in folder.iterdir())
-    ['alos.csv', 'alos.csv.meta.json']
+    ['alos.csv', 'alos.csv.manifest', 'alos.csv.meta.json']
     >>> shutil.rmtree(folder)
     """
     # -- everything is checked before the first run and before the store is touched
     _check_scenario(scenario)
     key, cls = _resolve_law(law)
-    names, values = _check_grid(cls, grid)
+    n_columns = 3 + len(_law_fields(cls)) + len(METRICS)      # an upper bound before the grid
+    limit = _max_runs(n_columns)
+    names, values = _check_grid(cls, grid, limit)
     fixed = _check_fixed(cls, fixed, names)
-    seeds = _check_seeds(seeds, scenario)
+    n_combos = math.prod(v.size for v in values)
+    if n_combos > limit:
+        _check_size(names, values, 1, n_columns, scenario)     # raises, naming the sizes
+    seeds = _check_seeds(seeds, scenario, max(1, limit // n_combos))
     t_start, eps = _check_metric_options(scenario, t_start, eps)
     if not isinstance(progress, (bool, np.bool_)):
         raise ValueError(f"progress={progress!r} must be True or False")
@@ -723,14 +1119,14 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                                    or chunk_size < 1):
         raise ValueError(f"chunk_size={chunk_size!r} must be None or an integer >= 1 (runs)")
     if store is not None:
-        if not isinstance(store, (str, os.PathLike)) or not str(store).lower().endswith(".csv"):
-            raise ValueError(f"store={store!r} must be None or the path of a .csv file")
+        _check_store_path(store)
+    columns = ("run",) + names + ("seed",) + tuple(METRICS)
+    n_runs = _check_size(names, values, seeds.size, len(columns), scenario)
     P = _product(values)
     _check_law_values(cls, fixed, names, P, scenario.path)
     n_seeds = seeds.size
-    n_runs = P.shape[0] * n_seeds
     description = _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps)
-    columns = ("run",) + names + ("seed",) + tuple(METRICS)
+    fingerprint = _fingerprint(description)
 
     requested = None if chunk_size is None else int(chunk_size)
     default = default_chunk_size(scenario, n_runs)
@@ -738,7 +1134,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         st = _MemoryStore(columns)
         size = requested or default
     else:
-        st = _CsvStore(store, description, columns, n_runs)
+        st = _CsvStore(store, description, fingerprint, columns, n_runs)
         size = st.open(requested, default)
     try:
         n_chunks = -(-n_runs // size)
@@ -784,6 +1180,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                 finally:
                     for fut in futures:
                         fut.cancel()
+        st.flush()
         table = st.read()
     finally:
         st.close()
@@ -794,5 +1191,5 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     table = table.set_index("run")
     table.index = pd.RangeIndex(n_runs, name="run")
     table.attrs["sweep"] = {"law": cls.__name__, "fixed": dict(fixed),
-                            "fingerprint": _fingerprint(description), "chunk_size": size}
+                            "fingerprint": fingerprint, "chunk_size": size}
     return table

@@ -1,13 +1,17 @@
 """Parameter sweeps: order, equality with direct batches, chunking, executors, store, resume."""
 
 import concurrent.futures as cf
+import errno
 import importlib
 import itertools
 import json
+import os
 import pickle
 import re
 import subprocess
 import sys
+import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -258,6 +262,27 @@ BAD = [
     (dict(grid=dict(k=[0.3, 0.5, 0.3])), r"grid\['k'\] has duplicate values \[0.3\]"),
     (dict(grid=dict(k=0.3)), r"grid\['k'\]=0.3 must be a 1-D sequence"),
     (dict(grid=dict(k=["a"])), r"grid\['k'\].*real numbers"),
+    (dict(grid=dict(k=["0.3"])), r"grid\['k'\]=\['0.3'\] must be a 1-D sequence of real numbers; "
+                                 r"\['0.3'\] is not \(booleans and strings"),
+    (dict(grid=dict(k=np.array(["0.3", "0.5"]))), r"grid\['k'\].*\['0.3'\] is not"),
+    (dict(grid=dict(k=[True, 0.5])), r"grid\['k'\]=\[True, 0.5\].*\[True\] is not"),
+    (dict(grid=dict(k=np.array([True, False]))), r"\[True, False\] are not"),
+    (dict(grid=dict(k=[0.3, None])), r"\[None\] is not"),
+    (dict(grid=dict(k={0.3, 0.5})), r"grid\['k'\]=\{0.3, 0.5\} must be a 1-D sequence of numbers "
+                                    r"\(a list, tuple, range or array, in the order"),
+    (dict(grid=dict(k=range(10 ** 20))), r"grid\['k'\] has 100,000,000,000,000,000,000 values"),
+    (dict(grid=dict(k=np.linspace(0.1, 1, 10 ** 4), delta=np.linspace(1, 9, 10 ** 4))),
+     r"the grid = 10000 k x 10000 delta = 100,000,000 runs; their table would need about "
+     r"[0-9.]+ GiB, more than 50% of this machine's"),
+    (dict(grid=dict(k=np.linspace(0.1, 1, 10 ** 3), delta=np.linspace(1, 9, 10 ** 3)),
+          seeds=range(1000)),
+     r"seeds=range\(0, 1000\) has 1,000 values; at most [0-9]+ fit: a sweep's table is held"),
+    (dict(fixed=dict(r_min=True)), r"fixed\['r_min'\]=True must be a real number, not a boolean"),
+    (dict(law="tlos", grid=dict(delta_min=[1.0]), fixed=dict(arc_min=1.0)),
+     r"fixed\['arc_min'\]=1.0: arc_min is an on/off parameter of TLOS; give True or False"),
+    (dict(law="tlos", grid=dict(arc_min=[1.0, 0.0]), fixed=None),
+     r"grid\['arc_min'\]=\[1.0, 0.0\]: arc_min is an on/off parameter of TLOS; its values must "
+     r"be True or False"),
     (dict(grid=dict(k=[0.3, -0.3])), r"VFALOS rejects the combination k=-0.3.*k=-0.3 must be > 0"),
     (dict(grid=dict(delta=[5.0], gamma=[0.002, -1.0])), r"combination delta=5.0, gamma=-1.0"),
     (dict(grid=dict(r_min=[1.0, 40.0]), fixed=None), r"combination r_min=40.0.*vector-field radius"),
@@ -269,6 +294,25 @@ BAD = [
     (dict(seeds=[1, 2, 1]), r"seeds has duplicate values \[1\]"),
     (dict(seeds=[]), r"seeds is empty"),
     (dict(seeds="01"), r"seeds='01' must be"),
+    # hostile seeds: never an OverflowError, never a silent acceptance
+    (dict(seeds=range(0, 10 ** 20)), r"seeds=range\(0, 100000000000000000000\) has "
+                                      r"100,000,000,000,000,000,000 values; at most [0-9,]+ fit"),
+    (dict(seeds=range(0, 2 ** 52)), r"seeds=range\(0, 4503599627370496\) has "
+                                     r"4,503,599,627,370,496 values"),
+    (dict(seeds=range(2 ** 53 - 2, 2 ** 53 + 1)), r"seeds=range.* spans 9007199254740990 to "
+                                                  r"9007199254740992; allowed: integers 0 <= seed"),
+    (dict(seeds=range(-1, 3)), r"seeds=range\(-1, 3\) spans -1 to 2"),
+    (dict(seeds=range(5, 5)), r"seeds=range\(5, 5\) is empty"),
+    (dict(seeds=[2 ** 64]), r"seeds has \[18446744073709551616\]; allowed"),
+    (dict(seeds=[2 ** 63]), r"seeds has \[9223372036854775808\]"),
+    (dict(seeds=np.array([2 ** 63], dtype=np.uint64)), r"seeds has \[np.uint64\(9223372036854775808"),
+    (dict(seeds=-3), r"seeds has \[-3\]"),
+    (dict(seeds=np.array([1.0, 2.0])), r"seeds has dtype float64"),
+    (dict(seeds=np.array([True])), r"seeds has dtype bool"),
+    (dict(seeds=[np.float64(2.0)]), r"seeds has \[np.float64\(2.0\)\]"),
+    (dict(seeds={1, 2}), r"seeds=\{1, 2\} must be an ordered 1-D sequence"),
+    (dict(seeds={1: 2}), r"seeds=\{1: 2\} must be an ordered"),
+    (dict(seeds=2.0), r"seeds=2.0 must be a 1-D sequence"),
     (dict(fixed=dict(k=0.3, r_min=1.0)), r"\['k'\] are both in grid and in fixed"),
     (dict(fixed=dict(foo=1.0)), r"fixed has unknown VFALOS parameters \['foo'\]"),
     (dict(fixed=dict(r_min=[1.0, 2.0])), r"fixed\['r_min'\]=\[1.0, 2.0\] must be a scalar"),
@@ -363,3 +407,346 @@ def test_dask_distributed_executor_gives_the_same_table(reference, tmp_path):
         Path(str(store) + ".manifest").write_text("".join(lines[:-2]))
         same(run(executor=ex, store=store), reference)
         assert sorted(c["index"] for c in manifest(store)) == list(range(8))
+
+
+# ----------------------------------------------------------------------------------------
+# The store's format: metadata once, an append-only manifest, rows as pandas writes them
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp_path,
+                                                                  monkeypatch, counted):
+    replaced, synced = [], []
+    real_replace, real_fsync = sw._replace_file, sw.os.fsync
+    monkeypatch.setattr(sw, "_replace_file", lambda p, d: (replaced.append(p.name),
+                                                           real_replace(p, d)))
+    monkeypatch.setattr(sw.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    monkeypatch.setattr(sw, "_FSYNC_SECONDS", 1e9)            # only at creation and the end
+    store = tmp_path / "s.csv"
+    counted.interrupt_at = 20
+    with pytest.raises(KeyboardInterrupt):
+        run(store=store, chunk_size=1)                        # 36 chunks
+    assert replaced == ["s.csv.manifest", "s.csv.meta.json"]  # once each, at creation
+    # creation: manifest and metadata (file and folder each), the header; Ctrl-C: rows and
+    # manifest; whatever the number of chunks
+    assert len(synced) == 7
+    meta = (tmp_path / "s.csv.meta.json").read_bytes()
+    rows = manifest(store)
+    assert [c["index"] for c in rows] == list(range(19))
+    data = store.read_bytes()
+    end = len(data.split(b"\n", 1)[0]) + 1
+    for c in rows:                                            # contiguous, hashed, sized
+        assert c["offset"] == end and c["rows"] == 1
+        assert c["sha256"] == sw.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest()
+        end += c["nbytes"]
+    assert end == len(data)
+    replaced.clear()
+    counted.interrupt_at = None
+    counted.calls.clear()
+    t = run(store=store)
+    assert counted.calls == list(range(19, 36))
+    assert replaced == [] and (tmp_path / "s.csv.meta.json").read_bytes() == meta
+    assert [c["index"] for c in manifest(store)] == list(range(36))
+    same(t, reference)
+    monkeypatch.setattr(sw, "_FSYNC_SECONDS", 0.0)            # fsync after every chunk
+    synced.clear()
+    run(store=tmp_path / "every.csv", chunk_size=4)
+    assert len(synced) == 5 + 2 * 9
+
+
+def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path, counted):
+    store = tmp_path / "s.csv"
+    mpath = Path(str(store) + ".manifest")
+    run(store=store, chunk_size=10)
+    data, lines = store.read_bytes(), mpath.read_bytes().splitlines(keepends=True)
+
+    mpath.write_bytes(b"".join(lines[:-1]) + lines[-1][:40])   # killed inside the last line
+    counted.calls.clear()
+    with pytest.warns(UserWarning, match=r"discarding \d+ bytes of an incomplete chunk"):
+        t = run(store=store)
+    assert counted.calls == [30]
+    assert store.read_bytes() == data and mpath.read_bytes() == b"".join(lines)
+    same(t, reference)
+
+    mpath.write_bytes(b"".join(lines[:2]) + b'{"index":1,"offset":"x"}\n' + b"".join(lines[3:]))
+    counted.calls.clear()                                     # a bad record: cut from there
+    with pytest.warns(UserWarning, match=r"bytes of an incomplete chunk"):
+        t = run(store=store)
+    assert counted.calls == [10, 20, 30]
+    same(t, reference)
+
+    mpath.unlink()                                            # lost: every row is recomputed
+    counted.calls.clear()
+    with pytest.warns(UserWarning, match=r"bytes of an incomplete chunk"):
+        run(store=store)
+    assert counted.calls == [0, 10, 20, 30]
+    assert store.read_bytes() == data and mpath.read_bytes() == b"".join(lines)
+
+    # killed after the metadata, before the header: resumed without a word
+    store.write_bytes(b"")
+    mpath.write_bytes(lines[0])
+    counted.calls.clear()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        same(run(store=store), reference)
+    assert store.read_bytes() == data
+
+
+def test_sigkill_at_any_moment_leaves_a_store_that_resumes(reference, tmp_path):
+    """A real ``kill -9`` of a sweep writing its store, at three moments; each time the
+    resumed sweep equals the reference and the manifest names every chunk once."""
+    script = ("import sys\n"
+              f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+              "import test_sweep as t\n"
+              f"t.run(store=sys.argv[1], chunk_size=1)\n")
+    for i, after in enumerate((1, 9, 23)):
+        store = tmp_path / f"k{i}.csv"
+        mpath = Path(str(store) + ".manifest")
+        proc = subprocess.Popen([sys.executable, "-c", script, str(store)],
+                                stderr=subprocess.DEVNULL)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and proc.poll() is None:
+                if mpath.exists() and mpath.read_bytes().count(b"\n") > after:
+                    break
+                time.sleep(0.002)
+            proc.kill()
+        finally:
+            proc.wait()
+        assert proc.returncode == -9, "the sweep ended before it was killed"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)      # an incomplete chunk, maybe
+            t = run(store=store)
+        same(t, reference)
+        indices = [c["index"] for c in manifest(store)]
+        assert sorted(indices) == list(range(N_RUNS)) and indices[:after] == list(range(after))
+
+
+def test_rows_are_written_exactly_as_pandas_writes_them():
+    rng = np.random.default_rng(5)
+    edge = [np.nan, np.inf, -np.inf, 0.0, -0.0, 5e-324, 1e-300, 1e16, 1e22, 0.1, 1 / 3,
+            123456789.125, -2.5e-5, 2.0 ** 53, 1.7976931348623157e308]
+    n = 400
+    frame = pd.DataFrame({
+        "run": np.arange(n, dtype=np.int64) * 10 ** 9,
+        "k": rng.choice(edge, n),                             # few distinct: formatted once
+        "seed": rng.integers(0, 2 ** 53, n),
+        "x": rng.standard_normal(n) * 10.0 ** rng.integers(-300, 300, n),   # all distinct
+        "y": np.where(rng.random(n) < 0.3, np.nan, rng.random(n)),
+        "z": np.tile([0.0, -0.0], n // 2),                    # -0.0 stays -0.0
+    })
+    data = sw._csv_bytes(frame)
+    assert data == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
+    back = pd.read_csv(sw.io.BytesIO(data), header=None, names=list(frame.columns),
+                       dtype={c: ("int64" if c in ("run", "seed") else "float64")
+                              for c in frame.columns})
+    for c in frame.columns:                                   # exact, to the bit
+        assert np.array_equal(back[c].to_numpy().view(np.int64),
+                              frame[c].to_numpy().view(np.int64)), c
+
+
+def test_the_repository_store_is_format_2_and_intact():
+    """data/sweeps/vfalos_4d_uturn.csv (notebook 03, usvlos.paper.sweep_figures): converted
+    from format 1 with its rows byte for byte unchanged; they are what this store writes."""
+    store = REPO / "data" / "sweeps" / "vfalos_4d_uturn.csv"
+    meta = json.loads(Path(str(store) + ".meta.json").read_text())
+    assert (meta["format"], meta["format_version"]) == sw.STORE_FORMAT and "chunks" not in meta
+    assert meta["fingerprint"] == sw._fingerprint(meta["description"])
+    data = store.read_bytes()
+    header = (",".join(meta["columns"]) + "\n").encode()
+    assert data.startswith(header)
+    records = manifest(store)
+    assert sorted(c["index"] for c in records) == list(range(meta["n_chunks"]))
+    end = len(header)
+    for c in records:
+        assert c["offset"] == end
+        assert sw.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest() == c["sha256"]
+        end += c["nbytes"]
+    assert end == len(data)
+    table = pd.read_csv(store, dtype={"run": "int64", "seed": "int64"})
+    assert len(table) == meta["n_runs"] == 6 ** 4
+    assert sw._csv_bytes(table) == data[len(header):]
+
+
+def to_format_1(store):
+    """Rewrite a store in format 1 (the manifest inside the metadata, as usvlos wrote it)."""
+    meta_path = Path(str(store) + ".meta.json")
+    meta = json.loads(meta_path.read_text())
+    meta["format_version"] = 1
+    del meta["manifest_file"]
+    meta["chunks"] = manifest(store)
+    meta_path.write_text(json.dumps(meta, indent=1))
+    Path(str(store) + ".manifest").unlink()
+    return meta
+
+
+def test_a_format_1_store_is_read_and_converted_when_it_must_be_written(reference, tmp_path,
+                                                                        counted):
+    store = tmp_path / "old.csv"
+    run(store=store, chunk_size=10)
+    data, lines = store.read_bytes(), Path(str(store) + ".manifest").read_bytes()
+    meta = to_format_1(store)
+    files = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    counted.calls.clear()
+    t = run(store=store)                                      # complete: read as it is
+    assert counted.calls == []
+    pd.testing.assert_frame_equal(t, reference, check_exact=True)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == files
+
+    last = meta["chunks"].pop()                               # incomplete: converted, resumed
+    Path(str(store) + ".meta.json").write_text(json.dumps(meta, indent=1))
+    store.write_bytes(data[:last["offset"]])
+    t = run(store=store)
+    assert counted.calls == [30]
+    same(t, reference)
+    new = json.loads(Path(str(store) + ".meta.json").read_text())
+    assert new["format_version"] == 2 and "chunks" not in new
+    assert new["fingerprint"] == meta["fingerprint"]
+    assert store.read_bytes() == data and Path(str(store) + ".manifest").read_bytes() == lines
+
+
+def test_a_store_of_an_unknown_format_is_refused(tmp_path, counted):
+    store = tmp_path / "s.csv"
+    run(store=store, chunk_size=12)
+    meta_path = Path(str(store) + ".meta.json")
+    meta = json.loads(meta_path.read_text())
+    meta["format_version"] = 99
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"metadata s.csv.meta.json is not a readable "
+                                         r"usvlos.sweep.csv v1 or v2 file \(it says "
+                                         r"'usvlos.sweep.csv' v99\); delete"):
+        run(store=store)
+    assert len(counted.calls) == 3
+
+
+# ----------------------------------------------------------------------------------------
+# Read-only stores, store paths
+
+WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_TRUNC
+
+
+@pytest.mark.parametrize("code", [errno.EROFS, errno.EACCES])
+def test_a_complete_store_is_read_without_write_access(reference, tmp_path, monkeypatch,
+                                                       counted, code):
+    """A read-only file system (EROFS) or another user's store (EACCES): ``os.open`` refuses
+    every write flag, as it would there (root ignores permission bits, so the test refuses
+    them itself)."""
+    store = tmp_path / "s.csv"
+    run(store=store, chunk_size=10)
+    files = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    real_open = os.open
+    opened = []
+
+    def read_only_open(path, flags, *args, **kwargs):
+        opened.append((Path(path).name, flags))
+        if flags & WRITE_FLAGS:
+            raise OSError(code, os.strerror(code), str(path))
+        return real_open(path, flags, *args, **kwargs)
+
+    monkeypatch.setattr(sw.os, "open", read_only_open)
+    counted.calls.clear()
+    t = run(store=store)
+    assert counted.calls == []
+    pd.testing.assert_frame_equal(t, reference, check_exact=True)
+    assert ("s.csv", os.O_RDONLY) in opened
+    assert not any(flags & WRITE_FLAGS for _, flags in opened)
+
+    monkeypatch.setattr(sw.os, "open", real_open)             # an incomplete store must be
+    store.write_bytes(files["s.csv"][:-25])                   # written: a clear refusal
+    files = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    monkeypatch.setattr(sw.os, "open", read_only_open)
+    with pytest.raises(ValueError, match=re.escape(f"store={str(store)!r} needs to be written "
+                                                   "(it holds 3 of its 4 chunks) but cannot be: "
+                                                   f"{os.strerror(code)}")):
+        run(store=store)
+    with pytest.raises(ValueError, match=r"new.csv' cannot be created: " + os.strerror(code)):
+        run(store=tmp_path / "new.csv")
+    assert counted.calls == []
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == files
+
+
+@pytest.mark.skipif(os.geteuid() == 0 if hasattr(os, "geteuid") else True,
+                    reason="root ignores file permissions")
+def test_a_complete_store_in_a_read_only_folder_is_read(reference, tmp_path):
+    store = tmp_path / "ro" / "s.csv"
+    run(store=store, chunk_size=10)
+    for p in store.parent.iterdir():
+        p.chmod(0o444)
+    store.parent.chmod(0o555)
+    try:
+        pd.testing.assert_frame_equal(run(store=store), reference, check_exact=True)
+    finally:
+        store.parent.chmod(0o755)
+
+
+def test_readers_share_a_complete_store(reference, tmp_path):
+    store = tmp_path / "s.csv"
+    run(store=store, chunk_size=10)
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import fcntl, os, sys, time\n"
+         f"fd = os.open({str(store)!r}, os.O_RDONLY)\n"
+         "fcntl.lockf(fd, fcntl.LOCK_SH)\n"
+         "print('locked', flush=True)\n"
+         "time.sleep(60)\n"],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        pd.testing.assert_frame_equal(run(store=store), reference, check_exact=True)
+        store.write_bytes(store.read_bytes()[:-25])          # to resume, it must wait
+        with pytest.raises(ValueError, match="is being written by another sweep, or read"):
+            run(store=store)
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_store_paths_that_are_folders_or_under_a_file_are_refused(tmp_path, counted):
+    (tmp_path / "d.csv").mkdir()
+    with pytest.raises(ValueError, match=r"d.csv' is a directory; a store is the path of a "
+                                         r"\.csv file"):
+        run(store=tmp_path / "d.csv")
+    (tmp_path / "m.csv.meta.json").mkdir()
+    with pytest.raises(ValueError, match=r"m.csv.meta.json' is a directory"):
+        run(store=tmp_path / "m.csv")
+    (tmp_path / "file").write_text("x")
+    for store in (tmp_path / "file" / "s.csv", tmp_path / "file" / "a" / "b" / "s.csv"):
+        with pytest.raises(ValueError, match=re.escape(f"store={str(store)!r}: "
+                                                       f"{str(tmp_path / 'file')!r} is a file, "
+                                                       "not a folder")):
+            run(store=store)
+    assert counted.calls == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv", "file", "m.csv.meta.json"]
+
+
+# ----------------------------------------------------------------------------------------
+# Large sweeps, on/off parameters
+
+def test_a_large_sweep_warns_of_its_size_and_time_before_it_starts(counted):
+    counted.interrupt_at = 1                                  # stop at the first chunk
+    grid = dict(k=np.linspace(0.1, 1.0, 50), delta=np.linspace(2.0, 9.0, 50))
+    n_runs = 50 * 50 * 2000
+    minutes = n_runs * (SC.nsteps + 1) * sw._RUN_STEP_SECONDS / 60
+    assert 15 < minutes < 60
+    with pytest.warns(UserWarning, match=(
+            r"a large sweep: grid x seeds = 50 k x 50 delta x 2000 seeds = 5,000,000 runs of "
+            rf"801 steps \(4.00e\+09 run-steps\), a table of about [0-9,]+ MiB; estimated "
+            rf"{minutes:.0f} min in this process")):
+        with pytest.raises(KeyboardInterrupt):
+            run(grid=grid, seeds=range(2000), fixed=dict(r_min=1.0, gamma=0.002))
+    assert len(counted.calls) == 1                            # the warning came first
+    counted.interrupt_at = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                        # a small sweep: no warning
+        run(grid=dict(delta=[4.0]), seeds=[0])
+
+
+def test_an_on_off_parameter_is_swept_as_booleans():
+    t = run(law="tlos", grid=dict(arc_min=[True, False]), fixed=None, seeds=[0])
+    assert t["arc_min"].tolist() == [1.0, 0.0]
+    for flag, row in zip((True, False), t.itertuples()):
+        one = ul.simulate(SC.replace(seed=0), ul.guidance.TLOS(arc_min=flag),
+                          columns=METRIC_COLUMNS).metrics(t_start=5.0, eps=0.5)
+        np.testing.assert_allclose(row.iae, one["iae"].iloc[0], rtol=0, atol=1e-9)
+    assert t["iae"].iloc[0] != t["iae"].iloc[1]

@@ -138,9 +138,7 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
         Global index of the chunk's first run (for error messages).
     """
     cls = LAWS[law]
-    params = dict(fixed)
-    for j, name in enumerate(names):
-        params[name] = np.asarray(values[:, j], dtype=float)
+    params = _law_arguments(cls, fixed, names, values.T)
     runs = scenario.replace(seed=np.asarray(seeds, dtype=np.int64))
     try:
         res = simulate(runs, cls(**params), columns=METRIC_COLUMNS, parallel=parallel)
@@ -183,6 +181,17 @@ def _flags(cls):
     return {f.name for f in dataclasses.fields(cls) if f.init and isinstance(f.default, bool)}
 
 
+def _law_arguments(cls, fixed, names, columns):
+    """The law's keyword arguments: the fixed values and one column per swept parameter;
+    on/off parameters (carried as 1.0 / 0.0 in tables and fingerprints) as booleans."""
+    flags = _flags(cls)
+    params = {k: bool(v) if k in flags else v for k, v in fixed.items()}
+    for name, column in zip(names, columns):
+        column = np.asarray(column, dtype=float)
+        params[name] = column != 0 if name in flags else column
+    return params
+
+
 def _is_bool(x):
     return isinstance(x, (bool, np.bool_))
 
@@ -200,9 +209,10 @@ def _count(v, what, limit):
     else:
         return None
     if n > limit:
-        raise ValueError(f"{what} has {n:,} values; the sweep's table would not fit in memory "
-                         f"(at most {limit:,} runs here, see the size check of sweep()); "
-                         "split the sweep")
+        raise ValueError(f"{what} has {n:,} values; at most {limit:,} fit: a sweep's table is "
+                         f"held in memory (about {_TABLE_BYTES_PER_VALUE} bytes a cell, up to "
+                         f"{_TABLE_MEMORY_FRACTION:.0%} of this machine's memory); split the "
+                         "sweep")
     return n
 
 
@@ -375,18 +385,19 @@ def _max_runs(n_columns):
 
 def _check_size(names, values, n_seeds, n_columns, scenario):
     """Refuse a sweep whose table cannot fit in memory; warn before a very long one."""
-    n_runs = math.prod(v.size for v in values) * n_seeds
-    shape = " x ".join(f"{v.size} {n}" for n, v in zip(names, values)) + f" x {n_seeds} seeds"
+    n_runs = math.prod(v.size for v in values) * (n_seeds or 1)
+    shape = " x ".join(f"{v.size} {n}" for n, v in zip(names, values))
+    shape = f"grid x seeds = {shape} x {n_seeds} seeds" if n_seeds else f"the grid = {shape}"
     table = n_runs * n_columns * _TABLE_BYTES_PER_VALUE
     if n_runs > _max_runs(n_columns):
-        raise ValueError(f"grid x seeds = {shape} = {n_runs:,} runs; their table would need "
+        raise ValueError(f"{shape} = {n_runs:,} runs; their table would need "
                          f"about {table / 2 ** 30:.1f} GiB, more than {_TABLE_MEMORY_FRACTION:.0%} "
                          f"of this machine's {_memory_bytes() / 2 ** 30:.1f} GiB: split the "
                          "sweep (fewer grid values or seeds per call, one store each)")
     steps = n_runs * (scenario.nsteps + 1)
     seconds = steps * _RUN_STEP_SECONDS
     if seconds > _LARGE_SWEEP_SECONDS:
-        warnings.warn(f"a large sweep: grid x seeds = {shape} = {n_runs:,} runs of "
+        warnings.warn(f"a large sweep: {shape} = {n_runs:,} runs of "
                       f"{scenario.nsteps + 1:,} steps ({steps:.2e} run-steps), a table of "
                       f"about {table / 2 ** 20:,.0f} MiB; estimated {_duration(seconds)} in "
                       f"this process at {_RUN_STEP_SECONDS * 1e6:.2f} us per run-step (the "
@@ -455,7 +466,7 @@ def _product(values):
 def _check_law_values(cls, fixed, names, P, path):
     """Every grid combination must be accepted by the law and fit the path."""
     def build(columns):
-        law = cls(**fixed, **dict(zip(names, columns)))
+        law = cls(**_law_arguments(cls, fixed, names, columns))
         law.check_path(path)
     try:
         build(P.T)
@@ -559,8 +570,9 @@ def _dumps(obj):
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
-def _fingerprint(description):
-    return hashlib.sha256(_dumps(description).encode()).hexdigest()
+def _fingerprint(description, text=None):
+    """SHA-256 of the canonical JSON of the description (``text``, when already made)."""
+    return hashlib.sha256((_dumps(description) if text is None else text).encode()).hexdigest()
 
 
 def _differences(old, new):
@@ -628,18 +640,22 @@ def _float_text(x):
     return "" if x != x else float.__repr__(x)
 
 
-def _write_json(path, obj):
+def _write_json(path, obj, description_text=None):
     """Write ``obj`` as JSON atomically: a temporary file, fsync, ``os.replace``, fsync the
-    folder. Dicts two levels deep are laid out one key a line, anything deeper (the scenario,
-    the grid and seed lists) compactly, so that a million grid values cost ~20 bytes each."""
-    def dump(o, depth):
+    folder. The top-level keys are laid out one a line, ``versions`` too; the description is
+    written in its canonical form (sorted keys, compact: ``description_text`` when given), whose
+    SHA-256 is the fingerprint, so that a million grid values cost ~20 bytes each."""
+    def dump(key, o, depth):
+        if key == "description":
+            return description_text if description_text is not None else _dumps(o)
         if isinstance(o, dict) and o and depth < 2:
             pad = " " * (depth + 1)
-            items = ",\n".join(f"{pad}{json.dumps(k)}: {dump(v, depth + 1)}" for k, v in o.items())
+            items = ",\n".join(f"{pad}{json.dumps(k)}: {dump(k, v, depth + 1)}"
+                               for k, v in o.items())
             return "{\n" + items + "\n" + " " * depth + "}"
         return json.dumps(o, separators=(",", ":"), allow_nan=True)
 
-    _replace_file(path, (dump(obj, 0) + "\n").encode())
+    _replace_file(path, (dump(None, obj, 0) + "\n").encode())
 
 
 def _write_all(fd, data, offset):
@@ -653,18 +669,19 @@ class _CsvStore:
     """NAME.csv (rows, append only), NAME.csv.meta.json (description, written once) and
     NAME.csv.manifest (one line per complete chunk, append only); see the module docstring."""
 
-    def __init__(self, path, description, fingerprint, columns, n_runs):
+    def __init__(self, path, description, description_text, columns, n_runs):
         self.path = Path(path)
         self.meta_path = Path(str(self.path) + ".meta.json")
         self.manifest_path = Path(str(self.path) + ".manifest")
         self.description = description
-        self.fingerprint = fingerprint
+        self.description_text = description_text
+        self.fingerprint = _fingerprint(description, description_text)
         self.columns = columns
         self.n_runs = n_runs
         self.header = (",".join(columns) + "\n").encode()
         self.manifest_header = (json.dumps({"format": STORE_FORMAT[0],
                                             "format_version": STORE_FORMAT[1],
-                                            "fingerprint": fingerprint},
+                                            "fingerprint": self.fingerprint},
                                            separators=(",", ":")) + "\n").encode()
         self.fd = None               # the data file (locked)
         self.manifest_fd = None      # the manifest, O_APPEND (writing only)
@@ -731,8 +748,9 @@ class _CsvStore:
         try:
             fcntl.lockf(self.fd, (fcntl.LOCK_EX if writable else fcntl.LOCK_SH) | fcntl.LOCK_NB)
         except OSError:
-            raise ValueError(f"store={self.name!r} is being written by another sweep "
-                             "(it is locked); wait for it or choose another store") from None
+            raise ValueError(f"store={self.name!r} is being written by another sweep, or read "
+                             "while this one must write it (it is locked); wait for it or "
+                             "choose another store") from None
 
     def _open_for_writing(self, chunk_size, default, why):
         try:
@@ -757,7 +775,7 @@ class _CsvStore:
             # and a manifest beside a metadata file always belongs to it
             _replace_file(self.manifest_path, self.manifest_header)
             self.meta = self._new_meta(chunk_size or default)
-            _write_json(self.meta_path, self.meta)
+            _write_json(self.meta_path, self.meta, self.description_text)
             _write_all(self.fd, self.header, 0)
             os.fsync(self.fd)
             self.stored_end = self.end = len(self.header)
@@ -909,8 +927,12 @@ class _CsvStore:
             _replace_file(self.manifest_path, self.manifest_header
                               + b"".join(_record_line(c) for c in state["keep"]))
         if state["meta"]["format_version"] != STORE_FORMAT[1]:
-            meta = {k: v for k, v in state["meta"].items() if k != "chunks"}
-            meta.update(format_version=STORE_FORMAT[1], manifest_file=self.manifest_path.name)
+            meta = {}
+            for k, v in state["meta"].items():   # the layout of a new store's metadata
+                if k != "chunks":
+                    meta[k] = STORE_FORMAT[1] if k == "format_version" else v
+                if k == "data_file":
+                    meta["manifest_file"] = self.manifest_path.name
             _write_json(self.meta_path, meta)
             state["meta"] = meta
 
@@ -1106,7 +1128,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     fixed = _check_fixed(cls, fixed, names)
     n_combos = math.prod(v.size for v in values)
     if n_combos > limit:
-        _check_size(names, values, 1, n_columns, scenario)     # raises, naming the sizes
+        _check_size(names, values, None, n_columns, scenario)  # raises, naming the sizes
     seeds = _check_seeds(seeds, scenario, max(1, limit // n_combos))
     t_start, eps = _check_metric_options(scenario, t_start, eps)
     if not isinstance(progress, (bool, np.bool_)):
@@ -1126,7 +1148,8 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     _check_law_values(cls, fixed, names, P, scenario.path)
     n_seeds = seeds.size
     description = _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps)
-    fingerprint = _fingerprint(description)
+    description_text = _dumps(description) if store is not None else None
+    fingerprint = _fingerprint(description, description_text)
 
     requested = None if chunk_size is None else int(chunk_size)
     default = default_chunk_size(scenario, n_runs)
@@ -1134,7 +1157,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         st = _MemoryStore(columns)
         size = requested or default
     else:
-        st = _CsvStore(store, description, fingerprint, columns, n_runs)
+        st = _CsvStore(store, description, description_text, columns, n_runs)
         size = st.open(requested, default)
     try:
         n_chunks = -(-n_runs // size)

@@ -10,8 +10,10 @@ Prints:
   median of ``--repeat`` alternating runs, in wall-clock time and in CPU time (of every thread
   of this process: the machine is shared, and CPU time is the figure least disturbed by the
   other jobs), and the store's overhead in percent of the in-memory time;
-- what the store adds per run, split into its parts (formatting the rows, writing and
-  hashing them, reading a complete store back);
+- the time spent in the stores' own methods during those sweeps (the in-memory store's and
+  the CSV store's; wall time, which includes waiting for the disk, and the calling thread's
+  CPU time), the store's overhead least disturbed by the other jobs of a shared machine;
+- what the store adds per run, split into its parts (formatting the rows, hashing them);
 - reading the complete store again (nothing is simulated);
 - the size of the store's metadata for a grid of a million values (written once; the rows of
   such a sweep would take about 250 bytes per run);
@@ -47,19 +49,20 @@ GRID = dict(k=np.linspace(0.1, 1.0, 100), delta=np.linspace(2.0, 12.0, 200))
 SEEDS = list(range(10))
 
 
-STORE_SECONDS = {}     # CPU time of this thread in the methods of each store class
+STORE_SECONDS = {}     # wall and this thread's CPU time in the methods of each store class
 
 
 def _timed(cls, name):
     real = getattr(cls, name)
 
     def method(self, *args, **kwargs):
-        t0 = time.thread_time()
+        t0, c0 = time.perf_counter(), time.thread_time()
         try:
             return real(self, *args, **kwargs)
         finally:
-            STORE_SECONDS[cls.__name__] = (STORE_SECONDS.get(cls.__name__, 0.0)
-                                           + time.thread_time() - t0)
+            wall, cpu = STORE_SECONDS.get(cls.__name__, (0.0, 0.0))
+            STORE_SECONDS[cls.__name__] = (wall + time.perf_counter() - t0,
+                                           cpu + time.thread_time() - c0)
     setattr(cls, name, method)
 
 
@@ -132,15 +135,17 @@ def main():
                   "(best)   [target: at most +10 %]")
 
         # the A/B difference is at the mercy of the other jobs on a shared machine; the time
-        # spent in the stores' own methods (in the main thread, while no run is simulated) is not
-        m_own, c_own = min(o[0] for o in own), min(o[1] for o in own)
-        best_mem_cpu = min(t[1] for t in mem)
-        print(f"time in the store's own methods (open, write, flush, read, close; CPU of the "
-              f"calling thread, best): "
-              f"in memory {m_own:.2f} s, with a store {c_own:.2f} s: the store adds "
-              f"{c_own - m_own:.2f} s = {100 * (c_own - m_own) / best_mem_cpu:.1f} % of the "
-              f"in-memory sweep's {best_mem_cpu:.2f} s CPU, "
-              f"{1e6 * (c_own - m_own) / n_runs:.1f} us per run   [target: at most 10 %]")
+        # spent in the stores' own methods (in the main thread, while no run is simulated; CPU
+        # time of that thread, and wall time, which includes waiting for fsync) much less so
+        for j, clock in enumerate(("wall", "CPU")):
+            m_own = min(o[0][j] for o in own)
+            c_own = min(o[1][j] for o in own)
+            ref = min(t[j] for t in mem)
+            print(f"{clock:4s} time in the stores' own methods (open, write, flush, read, close; "
+                  f"best): in memory {m_own:.2f} s, with a store {c_own:.2f} s: the store adds "
+                  f"{c_own - m_own:.2f} s = {100 * (c_own - m_own) / ref:.1f} % of the in-memory "
+                  f"sweep's {ref:.2f} s, {1e6 * (c_own - m_own) / n_runs:.1f} us per run   "
+                  "[target: at most 10 %]")
 
         # the store's own work, timed alone on the table of the sweep
         frame = table_sto.reset_index()

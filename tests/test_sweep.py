@@ -750,3 +750,15 @@ def test_an_on_off_parameter_is_swept_as_booleans():
                           columns=METRIC_COLUMNS).metrics(t_start=5.0, eps=0.5)
         np.testing.assert_allclose(row.iae, one["iae"].iloc[0], rtol=0, atol=1e-9)
     assert t["iae"].iloc[0] != t["iae"].iloc[1]
+
+
+@pytest.mark.parametrize("args, match", [
+    (("uturn", 10), r"scenario='uturn' must be a usvlos Scenario"),
+    ((SC, 0), r"n_runs=0 must be an integer >= 1"),
+    ((SC, 2.0), r"n_runs=2.0 must be an integer"),
+    ((SC, True), r"n_runs=True must be an integer"),
+])
+def test_default_chunk_size_refuses_bad_arguments(args, match):
+    with pytest.raises(ValueError, match=match):
+        sw.default_chunk_size(*args)
+    assert sw.default_chunk_size(SC, 100_000) == 2000         # 801 steps: the 2000-run cap

@@ -14,27 +14,49 @@ Run order
     the chunk size, the executor or the order in which the chunks completed; each run is
     independent of the others, so the values do not depend on them either.
 
-Store (``store="NAME.csv"``)
-    ``NAME.csv`` holds the rows: a header written once, then the chunks appended in the
-    order they complete (columns ``run``, the grid parameters, ``seed``, the metrics; floats
-    written exactly, ``repr``-style, NaN as an empty field). Beside it ``NAME.csv.meta.json``
-    holds the fingerprint of the sweep, its canonical description (every field of the
-    scenario, vessel, path segments, current, controller ... as they are and as the kernel
-    receives them; the law, its fixed parameters with the defaults filled in, the grid, the
-    seeds, ``t_start``, ``eps``, the metric columns and the usvlos version), the chunk size,
-    and the manifest: for each complete chunk its index, byte offset, length, row count and
-    SHA-256. A chunk's rows are appended and flushed to disk (``fsync``) before the manifest
-    is replaced atomically (temporary file + ``os.replace``), so the manifest only ever
-    names chunks that are wholly on disk.
+Store (``store="NAME.csv"``), format 2
+    Three files. ``NAME.csv`` holds the rows: a header written once, then the chunks appended
+    in the order they complete (columns ``run``, the grid parameters, ``seed``, the metrics;
+    floats written exactly, ``repr``-style, NaN as an empty field: the bytes pandas'
+    ``to_csv`` writes, so ``pandas.read_csv`` reads the table back to the last bit).
+    ``NAME.csv.meta.json`` is written ONCE, when the store is created: the format, the
+    fingerprint, the columns, ``n_runs``, the chunk size and the canonical description of the
+    sweep (every field of the scenario, vessel, path segments, current, controller ... as
+    they are and as the kernel receives them; the law, its fixed parameters with the defaults
+    filled in, every grid value, every seed, ``t_start``, ``eps``, the metric columns and the
+    usvlos version), written compactly with sorted keys: the fingerprint is the SHA-256 of
+    that text. ``NAME.csv.manifest`` is append-only: a header line (format and fingerprint),
+    then one line per complete chunk, ``{"index", "offset", "nbytes", "rows", "sha256"}`` of
+    its rows in ``NAME.csv``. A chunk costs one append to each file, whatever the size of the
+    grid.
+
+    Crash safety: a chunk's rows are written before its manifest line, so after a SIGKILL at
+    any moment the manifest names only rows that are in ``NAME.csv``; what follows its last
+    whole line (rows of a chunk in flight, a half-written line) is discarded on resume. Both
+    files are fsync'd at least every :data:`_FSYNC_SECONDS` (5 s) and when the sweep ends
+    or is interrupted, not after every chunk (each fsync costs milliseconds); a power cut
+    loses at most the last seconds of results, and whatever it leaves half-written or
+    reordered on disk is caught by the checks below (every chunk is verified against its
+    offset, length and SHA-256 before it is trusted). Format 1 stores (the manifest inside
+    the metadata, rewritten after each chunk; usvlos before this layout) are read as they
+    are when complete, and converted to format 2 when they must be written; other formats
+    are refused with a message.
 
 Resume
     Called again with the same store, :func:`sweep` refuses it if the fingerprint differs
     (the message names what differs), otherwise checks every chunk of the manifest against
-    its offset, length and SHA-256, discards (with a warning) a chunk that is truncated or
-    corrupt together with everything written after it, and any bytes written after the last
-    complete chunk (a chunk in flight when the process was stopped), and computes only the
-    chunks that are missing. A store is locked (``fcntl.lockf``) while a sweep writes it, so
-    two sweeps cannot mix their rows.
+    its offset, length, row count and SHA-256, discards (with a warning) a chunk that is
+    truncated or corrupt together with everything written after it, and any bytes written
+    after the last complete chunk, and computes only the chunks that are missing. A complete,
+    intact store is read without write access (a read-only file system, another user's
+    store), under a shared lock (``fcntl.lockf``); a store that must be written is locked
+    exclusively, so two sweeps cannot mix their rows, nor write a store while it is read.
+
+Size
+    A sweep's table is held in memory: a sweep whose table would need more than half of the
+    machine's memory is refused before it starts, and one estimated to take more than ten
+    minutes (:data:`_RUN_STEP_SECONDS` per run-step) is announced with a warning giving its
+    size and estimated time.
 
 Failures
     A run whose state becomes non-finite stops the sweep with :class:`SweepError` naming the
@@ -418,16 +440,20 @@ def _check_store_path(store):
     if not isinstance(store, (str, os.PathLike)) or not str(store).lower().endswith(".csv"):
         raise ValueError(f"store={store!r} must be None or the path of a .csv file")
     path = Path(store)
-    for p in (path, Path(str(path) + ".meta.json"), Path(str(path) + ".manifest")):
-        if p.is_dir():
-            raise ValueError(f"store={str(store)!r}: {str(p)!r} is a directory; a store is "
-                             "the path of a .csv file (its metadata and manifest sit beside it)")
-    for folder in path.parents:          # the nearest existing ancestor must be a folder
-        if folder.exists():
-            if not folder.is_dir():
-                raise ValueError(f"store={str(store)!r}: {str(folder)!r} is a file, not a "
-                                 "folder; choose a path in a folder")
-            break
+    try:
+        for p in (path, Path(str(path) + ".meta.json"), Path(str(path) + ".manifest")):
+            if p.is_dir():
+                raise ValueError(f"store={str(store)!r}: {str(p)!r} is a directory; a store is "
+                                 "the path of a .csv file (its metadata and manifest sit "
+                                 "beside it)")
+        for folder in path.parents:      # the nearest existing ancestor must be a folder
+            if folder.exists():
+                if not folder.is_dir():
+                    raise ValueError(f"store={str(store)!r}: {str(folder)!r} is a file, not "
+                                     "a folder; choose a path in a folder")
+                break
+    except OSError as e:                 # e.g. a folder on the way that may not be searched
+        raise ValueError(f"store={str(store)!r} cannot be reached: {e.strerror}") from None
     return path
 
 
@@ -504,6 +530,10 @@ def default_chunk_size(scenario, n_runs):
     >>> default_chunk_size(sc.replace(duration=30.0), 10_000)
     1250
     """
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario={scenario!r} must be a usvlos Scenario")
+    if _is_bool(n_runs) or not isinstance(n_runs, numbers.Integral) or n_runs < 1:
+        raise ValueError(f"n_runs={n_runs!r} must be an integer >= 1")
     rows = scenario.nsteps // scenario.log_every + 2
     per_run = rows * len(METRIC_COLUMNS) * _MEMORY_PER_LOGGED_VALUE
     cap = max(1, _CHUNK_MEMORY // per_run)
@@ -1052,16 +1082,21 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     law : str or law class
         A name of :data:`usvlos.guidance.LAWS` (case-insensitive) or one of those classes.
     grid : dict
-        Law parameter -> 1-D sequence of values (finite, distinct). The full Cartesian
-        product is run, in the order of the dict (first parameter slowest).
-    seeds : sequence of int, optional
-        Distinct seeds ``0 <= seed < 2**53``, each combination of the grid is run with every
-        one (the seed varies fastest). Default: the scenario's seed (one integer, or its
-        1-D array). Given, they replace the scenario's (scalar) seed.
+        Law parameter -> 1-D sequence of real numbers (finite, distinct; not booleans or
+        strings), or of True / False for an on/off parameter (e.g. TLOS ``arc_min``, tabled
+        as 1.0 / 0.0). The full Cartesian product is run, in the order of the dict (first
+        parameter slowest).
+    seeds : int or sequence of int, optional
+        Distinct seeds ``0 <= seed < 2**53`` in an ordered sequence (a list, tuple, array or
+        ``range``, which is checked without being enumerated; not a set), each combination
+        of the grid is run with every one (the seed varies fastest). Default: the scenario's
+        seed (one integer, or its 1-D array). Given, they replace the scenario's (scalar)
+        seed.
     store : str or path-like, optional
         A ``.csv`` file: results are appended as each chunk completes, and a sweep called
-        again with the same store resumes (see the module docstring). Its parent directory
-        is created. None: keep the results in memory only.
+        again with the same store resumes (see the module docstring); a complete store is
+        read without write access. Its parent directory is created. None: keep the results
+        in memory only.
     executor : concurrent.futures.Executor, optional
         None (default): run the chunks in this process, the kernel using all cores.
         Otherwise the chunks are submitted to it (``ProcessPoolExecutor``, a dask client's
@@ -1085,8 +1120,16 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     Raises
     ------
     ValueError
-        Bad arguments (checked before any run and before the store is touched), or a store
-        that holds a different sweep.
+        Bad arguments (checked before any run and before the store is touched: a store path
+        that is a folder or lies under a file, a table too large for the memory ...), a
+        store that holds a different sweep or another format, or one that must be written
+        but cannot be (read-only, another user's).
+
+    Warns
+    -----
+    UserWarning
+        Before a sweep estimated to take more than ten minutes (its size and estimated
+        time); when a store's damaged or incomplete chunks are discarded.
     SweepError
         A run's state became non-finite; completed chunks stay in the store.
 

@@ -496,11 +496,16 @@ def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path,
 def test_sigkill_at_any_moment_leaves_a_store_that_resumes(reference, tmp_path):
     """A real ``kill -9`` of a sweep writing its store, at three moments; each time the
     resumed sweep equals the reference and the manifest names every chunk once."""
-    script = ("import sys\n"
+    script = ("import sys, time\n"
               f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
               "import test_sweep as t\n"
-              f"t.run(store=sys.argv[1], chunk_size=1)\n")
-    for i, after in enumerate((1, 9, 23)):
+              "real = t.sw._run_chunk\n"
+              "def job(*args):\n"          # 10 ms more a chunk: room for the poll below
+              "    time.sleep(0.01)\n"
+              "    return real(*args)\n"
+              "t.sw._run_chunk = job\n"
+              "t.run(store=sys.argv[1], chunk_size=1)\n")
+    for i, after in enumerate((1, 6, 12)):
         store = tmp_path / f"k{i}.csv"
         mpath = Path(str(store) + ".manifest")
         proc = subprocess.Popen([sys.executable, "-c", script, str(store)],
@@ -762,3 +767,17 @@ def test_default_chunk_size_refuses_bad_arguments(args, match):
     with pytest.raises(ValueError, match=match):
         sw.default_chunk_size(*args)
     assert sw.default_chunk_size(SC, 100_000) == 2000         # 801 steps: the 2000-run cap
+
+
+def test_a_store_whose_manifest_cannot_be_written_is_refused_clearly(tmp_path, monkeypatch):
+    real_open = os.open
+
+    def no_manifest(path, flags, *args, **kwargs):
+        if str(path).endswith(".manifest") and flags & WRITE_FLAGS:
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES), str(path))
+        return real_open(path, flags, *args, **kwargs)
+
+    monkeypatch.setattr(sw.os, "open", no_manifest)
+    with pytest.raises(ValueError, match=r"s.csv': 's.csv.manifest' cannot be written: "
+                                         r"Permission denied"):
+        run(store=tmp_path / "s.csv", grid=dict(delta=[4.0]), seeds=[0])

@@ -114,6 +114,7 @@ __all__ = ["sweep", "default_chunk_size", "SweepError", "STORE_FORMAT"]
 STORE_FORMAT = ("usvlos.sweep.csv", 2)
 _READABLE_VERSIONS = (1, 2)   # format 1: the manifest inside the metadata (read, converted)
 _FSYNC_SECONDS = 5.0          # fsync the rows and the manifest at least this often
+_NO_ACCESS = (errno.EROFS, errno.EACCES, errno.EPERM)   # read-only, another user's
 
 _CHUNK_STEPS = 2_000_000      # integration steps (runs x steps) per chunk: ~0.5-1 s of work
 _CHUNK_MIN = 50               # runs
@@ -759,9 +760,8 @@ class _CsvStore:
             if writable:
                 raise
             return None
-        except (PermissionError, OSError) as e:
-            if not isinstance(e, PermissionError) and e.errno not in (errno.EROFS, errno.EACCES,
-                                                                      errno.EPERM):
+        except OSError as e:
+            if e.errno not in _NO_ACCESS:
                 raise
             if not writable:
                 raise ValueError(f"store={self.name!r} cannot be read: {e.strerror}") from None
@@ -791,6 +791,16 @@ class _CsvStore:
         self.fd = self._open_data(True, why)
         self.writable = True
         self._lock(True)
+        try:
+            return self._prepare(chunk_size, default)
+        except OSError as e:             # the data file can be written, not its neighbours
+            if e.errno not in _NO_ACCESS:
+                raise
+            raise ValueError(f"store={self.name!r}: {Path(e.filename or self.path).name!r} "
+                             f"cannot be written: {e.strerror}") from None
+
+    def _prepare(self, chunk_size, default):
+        """Under the exclusive lock: create the store, or verify, repair and convert it."""
         if self.meta_path.exists():
             state = self._inspect(chunk_size, writable=True)
             self._repair(state)

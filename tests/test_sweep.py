@@ -729,22 +729,37 @@ def test_store_paths_that_are_folders_or_under_a_file_are_refused(tmp_path, coun
 # Large sweeps, on/off parameters
 
 def test_a_large_sweep_warns_of_its_size_and_time_before_it_starts(counted):
-    counted.interrupt_at = 1                                  # stop at the first chunk
+    counted.interrupt_at = 3                                  # stop at the first chunk
     grid = dict(k=np.linspace(0.1, 1.0, 50), delta=np.linspace(2.0, 9.0, 50))
-    n_runs = 50 * 50 * 2000
-    minutes = n_runs * (SC.nsteps + 1) * sw._RUN_STEP_SECONDS / 60
-    assert 15 < minutes < 60
     with pytest.warns(UserWarning, match=(
             r"a large sweep: grid x seeds = 50 k x 50 delta x 2000 seeds = 5,000,000 runs of "
-            rf"801 steps \(4.00e\+09 run-steps\), a table of about [0-9,]+ MiB; estimated "
-            rf"{minutes:.0f} min in this process")):
+            r"801 steps \(4.0[01]e\+09 run-steps\), a table of about [0-9,]+ MiB; estimated "
+            r"([0-9.]+) (min|h) in this process \(measured on 249 of its runs here: "
+            r"([0-9.]+) us per run-step\)")) as record:
         with pytest.raises(KeyboardInterrupt):
             run(grid=grid, seeds=range(2000), fixed=dict(r_min=1.0, gamma=0.002))
-    assert len(counted.calls) == 1                            # the warning came first
+    # the calibration (one run, then 249 x 801 <= 200,000 run-steps) came before any chunk
+    assert counted.calls == [0, 0, 0]
+    message = str(record[0].message)
+    cost = float(re.search(r"([0-9.]+) us per run-step", message).group(1)) * 1e-6
+    value, unit = re.search(r"estimated ([0-9.]+) (min|h)", message).groups()
+    minutes = float(value) * (60 if unit == "h" else 1)
+    assert minutes == pytest.approx(5e6 * 801 * cost / 60, rel=0.001, abs=3.0)   # 0.1 h shown
+    assert 0.01e-6 < cost < 50e-6                             # s per run-step, any machine
     counted.interrupt_at = None
+    counted.calls.clear()
     with warnings.catch_warnings():
-        warnings.simplefilter("error")                        # a small sweep: no warning
-        run(grid=dict(delta=[4.0]), seeds=[0])
+        warnings.simplefilter("error")                        # a small sweep: no warning,
+        run(grid=dict(delta=[4.0]), seeds=[0])                # no calibration
+    assert counted.calls == [0]
+
+
+def test_a_sweep_the_calibration_finds_short_is_not_announced(counted, monkeypatch):
+    monkeypatch.setattr(sw, "_RUN_STEP_SECONDS", 1.0)         # the screen says: calibrate
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run(chunk_size=12)
+    assert counted.calls == [0, 0, 0, 12, 24]                 # 1 run, then all 36 timed
 
 
 def test_an_on_off_parameter_is_swept_as_booleans():

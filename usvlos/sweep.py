@@ -54,9 +54,11 @@ Resume
 
 Size
     A sweep's table is held in memory: a sweep whose table would need more than half of the
-    machine's memory is refused before it starts, and one estimated to take more than ten
-    minutes (:data:`_RUN_STEP_SECONDS` per run-step) is announced with a warning giving its
-    size and estimated time.
+    machine's memory is refused before it starts. One estimated to take more than ten
+    minutes is announced with a warning giving its size and estimated time, before its first
+    chunk: the estimate is screened with a documented cost per run-step and, when that
+    screen finds the sweep large, timed on a batch of its own runs of 200,000 run-steps at
+    most (about 0.1 s).
 
 Failures
     A run whose state becomes non-finite stops the sweep with :class:`SweepError` naming the
@@ -129,6 +131,8 @@ _TABLE_MEMORY_FRACTION = 0.5  # a sweep's table may take at most this share of t
 _RUN_STEP_SECONDS = 0.3e-6    # s per run-step, in this process on the 2-core reference
 #                               machine (measured 0.15-0.32 us, Otter + autopilot + VFALOS)
 _LARGE_SWEEP_SECONDS = 600.0  # warn before a sweep estimated to take longer than this
+_CALIBRATION_STEPS = 200_000  # run-steps timed to estimate a large sweep (~0.1 s)
+_SCREEN_MARGIN = 4            # calibrate from a quarter of the threshold (at the cost above)
 
 
 class SweepError(RuntimeError):
@@ -406,8 +410,8 @@ def _max_runs(n_columns):
                // (n_columns * _TABLE_BYTES_PER_VALUE))
 
 
-def _check_size(names, values, n_seeds, n_columns, scenario):
-    """Refuse a sweep whose table cannot fit in memory; warn before a very long one."""
+def _check_size(names, values, n_seeds, n_columns):
+    """Refuse a sweep whose table cannot fit in memory; return its run count and shape."""
     n_runs = math.prod(v.size for v in values) * (n_seeds or 1)
     shape = " x ".join(f"{v.size} {n}" for n, v in zip(names, values))
     shape = f"grid x seeds = {shape} x {n_seeds} seeds" if n_seeds else f"the grid = {shape}"
@@ -417,16 +421,42 @@ def _check_size(names, values, n_seeds, n_columns, scenario):
                          f"about {table / 2 ** 30:.1f} GiB, more than {_TABLE_MEMORY_FRACTION:.0%} "
                          f"of this machine's {_memory_bytes() / 2 ** 30:.1f} GiB: split the "
                          "sweep (fewer grid values or seeds per call, one store each)")
-    steps = n_runs * (scenario.nsteps + 1)
-    seconds = steps * _RUN_STEP_SECONDS
-    if seconds > _LARGE_SWEEP_SECONDS:
-        warnings.warn(f"a large sweep: {shape} = {n_runs:,} runs of "
-                      f"{scenario.nsteps + 1:,} steps ({steps:.2e} run-steps), a table of "
-                      f"about {table / 2 ** 20:,.0f} MiB; estimated {_duration(seconds)} in "
-                      f"this process at {_RUN_STEP_SECONDS * 1e6:.2f} us per run-step (the "
-                      "reference machine, 2 cores). With store=..., it can be stopped and "
-                      "resumed.", UserWarning, stacklevel=3)
-    return n_runs
+    return n_runs, shape
+
+
+def _announce_large(shape, n_runs, n_left, n_columns, scenario, simulate_runs):
+    """Warn before a sweep estimated to take more than ten minutes in this process.
+
+    The documented cost :data:`_RUN_STEP_SECONDS` screens the sweep for free; one that it
+    estimates above a quarter of :data:`_LARGE_SWEEP_SECONDS` (runs may cost more than on the
+    reference machine) is calibrated by timing a batch of its own
+    runs of at most :data:`_CALIBRATION_STEPS` run-steps (after one run that loads the
+    kernels), about 0.1 s, and is announced if the measured estimate is still above it.
+    ``simulate_runs(m)`` simulates the sweep's first ``m`` runs.
+    """
+    steps = scenario.nsteps + 1
+    if n_left * steps * _RUN_STEP_SECONDS * _SCREEN_MARGIN <= _LARGE_SWEEP_SECONDS:
+        return
+    m = min(n_left, _CHUNK_MAX, _CALIBRATION_STEPS // steps)
+    if m >= 1:
+        simulate_runs(1)                 # compile or load the kernels first
+        t0 = time.perf_counter()
+        simulate_runs(m)
+        cost = (time.perf_counter() - t0) / (m * steps)
+        how = f"measured on {m:,} of its runs here: {cost * 1e6:.3f} us per run-step"
+    else:                                # one run alone would cost more than the budget
+        cost = _RUN_STEP_SECONDS
+        how = (f"at {cost * 1e6:.2f} us per run-step, measured on the 2-core reference "
+               "machine (its runs are too long to calibrate cheaply)")
+    seconds = n_left * steps * cost
+    if seconds <= _LARGE_SWEEP_SECONDS:
+        return
+    left = "" if n_left == n_runs else f" ({n_left:,} of them left to run)"
+    warnings.warn(f"a large sweep: {shape} = {n_runs:,} runs{left} of {steps:,} steps "
+                  f"({n_left * steps:.2e} run-steps), a table of about "
+                  f"{n_runs * n_columns * _TABLE_BYTES_PER_VALUE / 2 ** 20:,.0f} MiB; estimated "
+                  f"{_duration(seconds)} in this process ({how}). With store=..., it can be "
+                  "stopped and resumed.", UserWarning, stacklevel=3)
 
 
 def _duration(seconds):
@@ -1181,7 +1211,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     fixed = _check_fixed(cls, fixed, names)
     n_combos = math.prod(v.size for v in values)
     if n_combos > limit:
-        _check_size(names, values, None, n_columns, scenario)  # raises, naming the sizes
+        _check_size(names, values, None, n_columns)            # raises, naming the sizes
     seeds = _check_seeds(seeds, scenario, max(1, limit // n_combos))
     t_start, eps = _check_metric_options(scenario, t_start, eps)
     if not isinstance(progress, (bool, np.bool_)):
@@ -1196,7 +1226,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     if store is not None:
         _check_store_path(store)
     columns = ("run",) + names + ("seed",) + tuple(METRICS)
-    n_runs = _check_size(names, values, seeds.size, len(columns), scenario)
+    n_runs, shape = _check_size(names, values, seeds.size, len(columns))
     P = _product(values)
     _check_law_values(cls, fixed, names, P, scenario.path)
     n_seeds = seeds.size
@@ -1220,10 +1250,12 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         def runs_of(i):
             return np.arange(i * size, min((i + 1) * size, n_runs))
 
-        def job(i, parallel):
-            r = runs_of(i)
+        def job_of(r, parallel):
             return (scenario, key, fixed, names, P[r // n_seeds], seeds[r % n_seeds], t_start,
                     eps, parallel, int(r[0]))
+
+        def job(i, parallel):
+            return job_of(runs_of(i), parallel)
 
         def finish(i, metrics):
             r = runs_of(i)
@@ -1241,6 +1273,8 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
             bar.update(r.size)
 
         n_done = sum(runs_of(i).size for i in done)
+        _announce_large(shape, n_runs, n_runs - n_done, len(columns), scenario,
+                        lambda m: _run_chunk(*job_of(np.arange(m), True)))
         with tqdm(total=n_runs, initial=n_done, unit="run", desc=f"sweep {cls.name}",
                   file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
             if executor is None:

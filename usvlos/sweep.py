@@ -125,8 +125,10 @@ _CHUNK_TARGET_COUNT = 8       # at least this many chunks (executor balance, res
 _CHUNK_MEMORY = 256 * 2 ** 20  # bytes of log and metric temporaries per chunk
 _MEMORY_PER_LOGGED_VALUE = 2 * 8   # bytes: the float64 log and the metrics' temporaries
 _SEED_LIMIT = 2 ** 53         # seeds stay exact in float64 tables (CSV readers, pandas)
-_TABLE_BYTES_PER_VALUE = 4 * 8     # bytes per table cell held at the peak: the chunks'
-#                                    frames, their concatenation, the sorted table, the grid
+_TABLE_BYTES_PER_VALUE = 4 * 8     # bytes per table cell at the peak: measured 19 for a
+#                                    sweep in memory or into a new store (the chunks' frames,
+#                                    their concatenation, the sorted table), plus the CSV text
+#                                    (~17 bytes a cell) when a store is read back
 _TABLE_MEMORY_FRACTION = 0.5  # a sweep's table may take at most this share of the memory
 _RUN_STEP_SECONDS = 0.3e-6    # s per run-step, in this process on the 2-core reference
 #                               machine (measured 0.15-0.32 us, Otter + autopilot + VFALOS)

@@ -153,3 +153,104 @@ def test_junctions_list_the_vector_field_jumps():
     np.testing.assert_allclose(np.abs(alos["d_e_v"]), 0.0, atol=0.01)      # ALOS: no jump
     # the heading command steps by about atan(delta / Delta) towards the inside of the turn
     assert vfalos["d_psi_d"].iloc[0] == pytest.approx(math.atan(delta / 5.0), rel=0.1)
+
+
+def test_the_paper_rate_has_no_beta_tilde_term_so_it_is_only_semi_definite():
+    """V' = 0 on the whole line e_v = 0 whatever beta_tilde: negative semi-definite."""
+    for bt in (0.0, 0.1, -0.3):
+        assert ly.nominal_rate(0.0, 1.5, 5.0) == 0.0
+        assert ly.exact_rate(0.0, bt, 1.5, 5.0) == 0.0
+    # the exact rate reduces to the theorem's at beta_tilde = 0 and differs from it elsewhere
+    e = np.linspace(-20, 20, 41)
+    np.testing.assert_allclose(ly.exact_rate(e, 0.0, 1.5, 5.0), ly.nominal_rate(e, 1.5, 5.0),
+                               rtol=1e-14, atol=1e-14)
+    assert ly.exact_rate(1.0, 0.3, 1.5, 5.0) > ly.nominal_rate(1.0, 1.5, 5.0)
+
+
+def test_exact_rate_is_the_derivative_of_v_along_the_exact_nominal_system():
+    U, delta, gamma = 1.5, 5.0, 0.01
+
+    def f(t, x):
+        e, bt = x
+        return [U * math.sin(bt - math.atan(e / delta)),
+                -gamma * delta * e / math.sqrt(delta ** 2 + e ** 2)]
+
+    t = np.linspace(0.0, 40.0, 40001)
+    sol = solve_ivp(f, (0.0, 40.0), [-0.002, 0.3], t_eval=t, rtol=1e-12, atol=1e-14)
+    e, bt = sol.y
+    dV = np.gradient(ly.lyapunov_value(e, bt, U, gamma), t, edge_order=2)
+    np.testing.assert_allclose(dV[5:-5], ly.exact_rate(e, bt, U, delta)[5:-5], rtol=1e-4,
+                               atol=1e-7)
+    # it starts inside the band of positive V' (e_v = -2 mm, beta_tilde = 0.3 rad): V rises
+    assert ly.exact_rate(-0.002, 0.3, U, delta) > 0 and dV[1] > 0 and dV[1000] < 0
+
+
+@pytest.mark.parametrize("bt", [0.05, 0.1, 0.3, -0.3, 1.0])
+def test_sign_indefinite_band_is_the_closed_form(bt):
+    delta = 5.0
+    w = ly.sign_indefinite_width(bt, delta)
+    if abs(bt) <= 0.3:                       # ~ Delta |b|^3 / 6 (1 + 0.45 b^2 + ...)
+        assert 0.4 * bt ** 2 < w / (delta * abs(bt) ** 3 / 6) - 1 < 0.5 * bt ** 2
+    s = -np.sign(bt)
+    assert ly.exact_rate(s * 0.5 * w, bt, 1.5, delta) > 0            # inside: V' > 0
+    assert ly.exact_rate(s * 1.01 * w, bt, 1.5, delta) < 0           # beyond: V' < 0
+    assert ly.exact_rate(-s * 0.5 * w, bt, 1.5, delta) < 0           # other side: V' < 0
+
+
+def test_sign_indefinite_band_is_millimetres_to_two_centimetres_at_delta_5():
+    w = ly.sign_indefinite_width(np.array([0.1, 0.3]), 5.0)
+    assert 0.8e-3 < w[0] < 0.9e-3 and 0.023 < w[1] < 0.024
+    with pytest.raises(ValueError, match="beta_tilde"):
+        ly.sign_indefinite_width(2.0, 5.0)
+
+
+def test_holdout_envelope_can_fail():
+    t = np.linspace(0.0, 200.0, 2001)
+    V = 50.0 * np.exp(-0.1 * t)
+    env, worst = ly.holdout_envelope(t, V)
+    assert env.rate == pytest.approx(0.1, rel=1e-9) and worst == pytest.approx(1.0, rel=1e-9)
+    slower = 50.0 * np.exp(-0.1 * np.minimum(t, 100.0) - 0.05 * np.maximum(t - 100.0, 0.0))
+    _, worst = ly.holdout_envelope(t, slower)                       # the decay slows later
+    assert worst > 10.0
+    with pytest.raises(ValueError, match="split"):
+        ly.holdout_envelope(t, V, split=1.0)
+
+
+def test_envelope_of_the_first_half_bounds_the_second_on_the_nominal_system():
+    res = ul.simulate(ul.vessels.Kinematic(), LINE, g.VFALOS(delta=5.0, gamma=0.01),
+                      duration=300.0, initial=dict(y=np.array([3.0, 30.0])), **NOMINAL)
+    tr = ly.lyapunov_trace(res)
+    slow = ly.linearized_poles(1.5, 5.0, 0.01)[0].real
+    for i in range(2):
+        env, worst = ly.holdout_envelope(tr.t[i], tr.V[i])
+        assert worst <= 1.0
+        assert env.rate == pytest.approx(-2 * slow, rel=0.03)
+
+
+def test_largest_increase_from_a_level_and_part_increases():
+    t = np.arange(6.0)
+    V = np.array([[4.0, 2.0, 3.0, 1e-9, 1.0, 0.5]])
+    inc = ly.largest_increase(t, V, min_level=1.5)
+    assert inc.relative[0] == pytest.approx(0.5) and (inc.t_from[0], inc.t_to[0]) == (1.0, 2.0)
+    assert ly.largest_increase(t, V, min_level=5.0).relative[0] == 0.0   # no admissible start
+    with pytest.raises(ValueError, match="min_level"):
+        ly.largest_increase(t, V, min_level=np.ones(3))
+    res = ul.simulate(ul.vessels.Otter(), ul.paths.Circle(center=(0, 0), radius=20.0),
+                      g.VFALOS(delta=5.0, gamma=0.01), duration=120.0, speed=1.5,
+                      current=ul.Current(speed=0.3, direction=0.5),
+                      initial=dict(x=30.0, y=0.0, psi=-math.pi / 2, u=1.5))
+    for how in ("instantaneous", "final"):
+        tr = ly.lyapunov_trace(res, beta=how, U=how)
+        parts = ly.part_increases(tr, min_level=0.5).set_index("part")
+        # each part's rise starts from at least 0.5 m^2 and is the rise of that part
+        for part in ("e_term", "beta_term"):
+            r = parts.loc[part]
+            assert r["level"] >= 0.5
+            X = getattr(tr, part)[0]
+            k1, k2 = (int(np.flatnonzero(tr.t[0] == r[c])[0]) for c in ("t_from", "t_to"))
+            assert X[k2] - X[k1] == pytest.approx(r["absolute"])
+            assert r["relative"] == pytest.approx(r["absolute"] / X[k1])
+    e_i = ly.part_increases(ly.lyapunov_trace(res), min_level=0.5).set_index("part").loc["e_term"]
+    e_f = ly.part_increases(ly.lyapunov_trace(res, beta="final"), min_level=0.5).set_index(
+        "part").loc["e_term"]
+    assert e_i["relative"] == e_f["relative"]              # the cross-track part is beta-free

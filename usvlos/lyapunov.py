@@ -1,6 +1,6 @@
 """Analysis helpers for the paper's Theorem 1: the Lyapunov function along simulated runs.
 
-The candidate of the paper (EQUATIONS.md section 4) is
+The candidate of the paper (docs/theory.md, section 4.1 "The paper's Theorem 1") is
 
     V = 1/2 e_v^2 + U / (2 gamma) beta_tilde^2,      beta_tilde = beta - beta_hat,
 
@@ -34,6 +34,8 @@ __all__ = [
     "crab_angle",
     "lyapunov_value",
     "nominal_rate",
+    "exact_rate",
+    "sign_indefinite_width",
     "linearized_poles",
     "LyapunovTrace",
     "lyapunov_trace",
@@ -42,6 +44,8 @@ __all__ = [
     "largest_increase",
     "Envelope",
     "fit_envelope",
+    "holdout_envelope",
+    "part_increases",
     "junctions",
 ]
 
@@ -49,7 +53,8 @@ __all__ = [
 def crab_angle(u, v):
     """Crab angle over ground ``beta = atan2(v, u)`` from body-axis ground velocities.
 
-    With it the course is ``chi = psi + beta`` (EQUATIONS.md section 1).
+    With it the course is ``chi = psi + beta`` (docs/theory.md, section 1 "Frames and sign
+    conventions").
 
     Parameters
     ----------
@@ -122,13 +127,59 @@ def nominal_rate(e_v, U, delta):
     return -np.asarray(U) * e_v * e_v / np.sqrt(np.square(delta) + e_v * e_v)
 
 
+def exact_rate(e_v, beta_tilde, U, delta):
+    """dV/dt along the nominal system *without* the small-angle step ``sin(beta~) ~ beta~``.
+
+    With perfect heading and constant beta, ``e_v' = U sin(beta_tilde - atan(e_v / Delta))``
+    and ``beta_tilde' = -gamma Delta e_v / sqrt(Delta^2 + e_v^2)``, so
+
+        V' = U e_v (Delta (sin(beta~) - beta~) - e_v cos(beta~)) / sqrt(Delta^2 + e_v^2),
+
+    which is the theorem's ``-U e_v^2 / sqrt(Delta^2 + e_v^2)`` when ``beta~ = 0`` (it does not
+    depend on gamma). It is positive where ``e_v`` lies strictly between 0 and
+    ``Delta (sin(beta~) - beta~) / cos(beta~)`` (see :func:`sign_indefinite_width`).
+
+    Examples
+    --------
+    >>> print(f"{exact_rate(-0.01, 0.3, 1.5, 5.0):+.2e} m^2/s")   # inside the thin region
+    +3.85e-05 m^2/s
+    >>> print(f"{exact_rate(-0.05, 0.3, 1.5, 5.0):+.2e} m^2/s")   # outside it
+    -3.80e-04 m^2/s
+    """
+    e = np.asarray(e_v, dtype=float)
+    b = np.asarray(beta_tilde, dtype=float)
+    return (np.asarray(U) * e * (delta * (np.sin(b) - b) - e * np.cos(b))
+            / np.sqrt(np.square(delta) + e * e))
+
+
+def sign_indefinite_width(beta_tilde, delta):
+    """Width of the band of ``e_v`` in which the exact dV/dt (:func:`exact_rate`) is positive.
+
+    ``V' > 0`` exactly for ``0 < -sign(beta~) e_v < Delta (|beta~| - sin|beta~|) / cos(beta~)``
+    (``|beta~| < pi/2``): a band on the side of the path opposite to the sign of the estimation
+    error, of width ``~ Delta |beta~|^3 / 6`` for small ``beta~``.
+
+    Examples
+    --------
+    >>> w = sign_indefinite_width(np.array([0.1, 0.3]), 5.0)
+    >>> print(f"{1e3 * w[0]:.2f} mm, {1e2 * w[1]:.2f} cm")
+    0.84 mm, 2.34 cm
+    """
+    b = np.abs(np.asarray(beta_tilde, dtype=float))
+    if np.any(b >= np.pi / 2):
+        raise ValueError(f"beta_tilde={beta_tilde!r} must satisfy |beta_tilde| < pi/2")
+    check_positive("delta", delta)
+    return delta * (b - np.sin(b)) / np.cos(b)
+
+
 def linearized_poles(U, delta, gamma):
     """Poles of the ALOS / VFALOS error dynamics linearised about ``e_v = beta_tilde = 0``.
 
     The nominal system ``e_v' = U sin(beta_tilde - atan(e_v / Delta))``,
     ``beta_tilde' = -gamma Delta e_v / sqrt(Delta^2 + e_v^2)`` linearises to
-    ``s^2 + (U / Delta) s + U gamma = 0`` (EQUATIONS.md section 3). Near the equilibrium V
-    decays like ``exp(2 Re(p_slow) t)``, ``p_slow`` the pole closest to the imaginary axis.
+    ``s^2 + (U / Delta) s + U gamma = 0`` (docs/theory.md, section 3.3 "ALOS"). Near the
+    equilibrium V decays like ``exp(2 Re(p_slow) t)``, ``p_slow`` the pole closest to the
+    imaginary axis.
 
     Parameters
     ----------
@@ -327,7 +378,7 @@ class Increase(NamedTuple):
     t_to: np.ndarray
 
 
-def largest_increase(t, V, floor=0.0, measure="relative"):
+def largest_increase(t, V, floor=0.0, measure="relative", min_level=None):
     """The largest rise ``V(t2) - V(t1)``, ``t1 <= t2``, of each run.
 
     Parameters
@@ -339,6 +390,9 @@ def largest_increase(t, V, floor=0.0, measure="relative"):
         a V that has converged to rounding noise).
     measure : {"relative", "absolute"}
         Which rise to maximise: ``V(t2) / max(V(t1), floor) - 1`` or ``V(t2) - V(t1)``.
+    min_level : float or array, optional
+        Count only rises that start from ``V(t1) >= min_level`` (one value, or one per run):
+        a rise from a V that has converged to almost nothing, or from zero, does not count.
 
     Returns
     -------
@@ -354,6 +408,9 @@ def largest_increase(t, V, floor=0.0, measure="relative"):
     >>> inc = largest_increase(t, np.array([4.0, 3.0, 3.5, 1.0, 1.2]), measure="absolute")
     >>> print(f"{inc.absolute[0]:.1f} m^2 from t = {inc.t_from[0]:.0f} s")
     0.5 m^2 from t = 1 s
+    >>> inc = largest_increase(t, np.array([4.0, 3.0, 3.5, 1.0, 1.2]), min_level=2.0)
+    >>> print(f"{inc.relative[0]:.3f} from t = {inc.t_from[0]:.0f} s")   # not from 1.0
+    0.167 from t = 1 s
     """
     if measure not in ("relative", "absolute"):
         raise ValueError(f"measure={measure!r} must be 'relative' or 'absolute'")
@@ -362,12 +419,21 @@ def largest_increase(t, V, floor=0.0, measure="relative"):
     V = np.atleast_2d(np.asarray(V, dtype=float))
     t, V = np.broadcast_arrays(t, V)
     filled = np.where(np.isnan(V), np.inf, V)
-    runmin = np.minimum.accumulate(filled, axis=-1)
+    if min_level is not None:
+        lev = np.asarray(check_finite("min_level", min_level), dtype=float)
+        if lev.ndim > 1 or (lev.ndim == 1 and lev.size != V.shape[0]):
+            raise ValueError(f"min_level has shape {lev.shape}; give one value or one per run "
+                             f"(N={V.shape[0]})")
+        lev = lev.reshape(-1, 1) if lev.ndim == 1 else lev
+        start = np.where(V >= lev, filled, np.inf)        # admissible starting levels
+    else:
+        start = filled
+    runmin = np.minimum.accumulate(start, axis=-1)
     # index of the running minimum (first time it was reached)
     idx = np.arange(V.shape[-1])
-    new_min = filled <= runmin
+    new_min = start <= runmin
     argmin = np.maximum.accumulate(np.where(new_min, idx, 0), axis=-1)
-    absolute = np.where(np.isnan(V), -np.inf, V - runmin)
+    absolute = np.where(np.isnan(V) | ~np.isfinite(runmin), -np.inf, V - runmin)
     with np.errstate(divide="ignore", invalid="ignore"):
         relative = np.where(absolute > 0, absolute / np.maximum(runmin, floor), 0.0)
     relative = np.where(np.isnan(V), -np.inf, relative)
@@ -456,6 +522,104 @@ def fit_envelope(t, V, rate=None, window=(1e-10, 1e-2)):
     rate = float(rate)
     A = float(np.max(V * np.exp(rate * (t - t0))))
     return Envelope(A=A, rate=rate, t0=float(t0), overshoot=A / float(V0))
+
+
+def holdout_envelope(t, V, split=0.5, window=(1e-10, 1e-2), floor=1e-12):
+    """Fit the envelope on the first part of a run and test it on the rest (a check that can
+    fail, unlike :func:`fit_envelope`'s bound, which covers every sample by construction).
+
+    The envelope ``A exp(-rate (t - t0))`` is fitted (:func:`fit_envelope`) on the samples with
+    ``t <= t0 + split (t_end - t0)``; on the later samples, where the envelope is above
+    ``floor * V(t0)`` (below that V is rounding noise), the worst ratio ``V / envelope`` is
+    returned: ``<= 1`` means the bound fitted on the past held in the future.
+
+    Returns
+    -------
+    (Envelope, float)
+        The envelope of the first part and the largest ``V / envelope`` on the rest.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 200.0, 2001)
+    >>> env, worst = holdout_envelope(t, 50.0 * np.exp(-0.1 * t))
+    >>> print(f"rate {env.rate:.3f} 1/s, worst V/envelope later {worst:.3f}")
+    rate 0.100 1/s, worst V/envelope later 1.000
+    >>> env, worst = holdout_envelope(t, 50.0 * np.exp(-0.1 * t) + 1e-4 * (t > 150))  # a late rise
+    >>> print(f"worst V/envelope later {worst:.1e}")
+    worst V/envelope later 9.7e+02
+    """
+    t = np.asarray(t, dtype=float)
+    V = np.asarray(V, dtype=float)
+    if not 0.0 < split < 1.0:
+        raise ValueError(f"split={split!r} must lie in (0, 1)")
+    ok = np.isfinite(t) & np.isfinite(V)
+    t, V = t[ok], V[ok]
+    if t.size < 6:
+        raise ValueError("holdout_envelope needs at least 6 finite samples")
+    t_cut = t[0] + split * (t[-1] - t[0])
+    first = t <= t_cut
+    env = fit_envelope(t[first], V[first], window=window)
+    later = ~first & (env(t) > floor * V[0])
+    if not later.any():
+        raise ValueError("no later sample has an envelope above floor * V(t0); lower floor or "
+                         "split")
+    return env, float(np.max(V[later] / env(t[later])))
+
+
+def part_increases(trace, floor_fraction=0.01, min_level=None):
+    """The largest rise of each part of V, ``1/2 e_v^2`` and the beta term, run by run.
+
+    Each rise is measured from a level that is not near zero: ``(X(t2) - X(t1)) / X(t1)``,
+    maximised over ``t1 <= t2`` with ``X(t1) >= floor_fraction * V(t0)`` (a part that has
+    converged to rounding noise does not produce a huge ratio, and a rise from zero, such as
+    ``e_v`` crossing the path, does not count).
+
+    Parameters
+    ----------
+    trace : LyapunovTrace
+    floor_fraction : float
+        Smallest starting level of a rise, as a fraction of each run's ``V(t0)``.
+    min_level : float, optional
+        Smallest starting level in m^2 instead (the same for every run and for every way of
+        measuring beta, which changes ``V(t0)``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run and part (``"e_term"``, ``"beta_term"``): ``run``, ``part``,
+        ``relative`` (the largest relative rise, 0 if none), ``absolute`` (its size, m^2),
+        ``t_from``, ``t_to`` and ``level`` (the part's value at ``t_from``, m^2).
+
+    Examples
+    --------
+    >>> t = np.arange(6.0)
+    >>> class Trace:                      # any object with t, V, e_term and beta_term
+    ...     n_runs = 1
+    ...     t = t[None]
+    ...     e_term = np.array([[4.0, 2.0, 3.0, 1e-9, 1.0, 0.5]])
+    ...     beta_term = np.zeros((1, 6))
+    ...     V = e_term + beta_term
+    >>> inc = part_increases(Trace(), floor_fraction=0.1)
+    >>> print(inc.loc[0, ["relative", "t_from", "t_to"]].to_list())   # 2 -> 3; not 1e-9 -> 1
+    [0.5, 1.0, 2.0]
+    """
+    check_finite("floor_fraction", floor_fraction)
+    V0 = trace.V[:, 0]
+    if min_level is None:
+        levels = floor_fraction * V0
+    else:
+        levels = np.full(trace.n_runs, float(check_positive("min_level", min_level)))
+    rows = []
+    for part in ("e_term", "beta_term"):
+        X = getattr(trace, part)
+        inc = largest_increase(trace.t, X, min_level=levels)
+        for i in range(trace.n_runs):
+            k = np.flatnonzero(trace.t[i] == inc.t_from[i])
+            rows.append(dict(run=i, part=part, relative=float(inc.relative[i]),
+                             absolute=float(inc.absolute[i]), t_from=float(inc.t_from[i]),
+                             t_to=float(inc.t_to[i]),
+                             level=float(X[i, k[0]]) if k.size else np.nan))
+    return pd.DataFrame(rows)
 
 
 def junctions(result, run=0):

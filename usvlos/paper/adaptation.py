@@ -3,11 +3,11 @@
 VFALOS adapts an estimate of the crab angle *outside* the arctangent,
 ``psi_d = gamma_p - beta_hat - atan(e_v / Delta)``, ``beta_hat' = gamma Delta e_v / sqrt(Delta^2
 + e_v^2)``; VFILOS integrates *inside* it, ``psi_d = gamma_p - atan((e_v + sigma y_int) /
-Delta)``, ``y_int' = U e_v / sqrt((e_v + sigma y_int)^2 + Delta^2)`` (docs/theory.md, section
-"Guidance laws"). Linearised about zero crab angle the two are the same linear system when
-``gamma = sigma U / Delta^2``: a comparison can only find them apart through what the
-linearisation leaves out. This module holds the experiments that look for it, each one batch
-call of :func:`usvlos.simulate` per law:
+Delta)``, ``y_int' = U e_v / sqrt((e_v + sigma y_int)^2 + Delta^2)`` (docs/theory.md,
+sections 3.6 "VFALOS" and 3.7 "VFILOS"). Linearised about zero crab angle the two are the
+same linear system when ``gamma = sigma U / Delta^2``: a comparison can only find them apart
+through what the linearisation leaves out. This module holds the experiments that look for
+it, each one batch call of :func:`usvlos.simulate` per law:
 
 :func:`design_gains`
     Gains by a stated principle, not by a search: the linearised error dynamics
@@ -182,7 +182,8 @@ def operating_point(vessel, cross_current=0.0, along_current=0.0, speed=SPEED):
     --------
     >>> from usvlos.vessels import Otter
     >>> op = operating_point(Otter(), cross_current=0.9)
-    >>> print(f"U_w = {op['water_speed']:.3f} m/s, beta_w = {np.rad2deg(op['heading_offset']):.1f} deg, "
+    >>> print(f"U_w = {op['water_speed']:.3f} m/s, "
+    ...       f"beta_w = {np.rad2deg(op['heading_offset']):.1f} deg, "
     ...       f"input gain {op['input_gain']:.3f}")
     U_w = 1.922 m/s, beta_w = 27.9 deg, input gain 0.640
     """
@@ -397,8 +398,8 @@ def step_change(vessel, speeds_after=(0.3, 0.6, 0.9), zetas=ZETAS, before=(0.3, 
         t = np.array([0.0, t_step, t_step + 1e-3, duration + 10.0])
         cur = Current.from_table(t, [before[0], before[0], v_after, v_after],
                                  [before[1], before[1], direction_after, direction_after])
-        tab, res = _run_laws(vessel, _line(), zetas, {"regime": "step", "case": f"{v_after:.1f} m/s"},
-                             t_step, duration=duration, current=cur,
+        case = {"regime": "step", "case": f"{v_after:.1f} m/s"}
+        tab, res = _run_laws(vessel, _line(), zetas, case, t_step, duration=duration, current=cur,
                              initial=dict(u=SPEED, psi=0.0))
         tab["current_after"] = v_after
         tables.append(tab)

@@ -119,7 +119,7 @@ def test_the_default_projection_bound_leaves_a_steady_offset():
     assert grid[grid["law"] == "vfilos"].iloc[0]["max_abs_ye"] < 0.01
 
 
-def test_figures_draw(tmp_path):
+def test_figures_draw():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -127,7 +127,8 @@ def test_figures_draw(tmp_path):
     fig = ad.bode_figure({"perfect heading": {"VFALOS": ad.disturbance_tf("vfalos", gamma),
                                               "VFILOS": ad.disturbance_tf("vfilos", sigma)}},
                          checks={"perfect heading": pd.DataFrame(
-                             {"law": ["vfalos"], "omega": [0.1], "gain": [1.0]})})
+                             {"law": ["vfalos"], "omega": [0.1], "gain": [1.0]})},
+                         title_format="{}")
     assert fig.axes[0].get_title() == "perfect heading" and len(fig.axes[0].lines) == 4
     plt.close(fig)
     _, res = ad.step_change(ul.vessels.Kinematic(), speeds_after=[0.3], zetas=[1.0], duration=300.0)
@@ -138,4 +139,33 @@ def test_figures_draw(tmp_path):
                                 t_from=200.0)
     fig = ad.strong_current_figure(grid)
     assert len(fig.axes) == 2
+    plt.close(fig)
+
+
+def test_linear_view_agrees_with_simulation_on_the_otter():
+    """The Bode prediction against the simulated amplitude: 2 % at 0.01 rad/s, 8 % at 0.1."""
+    curves, checks, ops = ad.linear_view(omegas=(0.01, 0.1))
+    assert set(curves) == set(ad.LINEAR_POINTS) and len(curves["zero crab angle"]) == 4
+    for name, sim in checks.items():
+        err = sim["error"].abs()
+        assert err[sim["omega"] == 0.01].max() < 0.02 and err.max() < 0.08, name
+    op = ops["0.9 m/s cross-current"]
+    assert op["input_gain"] == pytest.approx(0.640, abs=0.001)
+    # the simulated VFILOS / VFALOS ratio is the integral-gain ratio U / (U_g cos^3 beta_w)
+    s9 = checks["0.9 m/s cross-current"]
+    a = s9[(s9.law == "vfalos") & (s9.omega == 0.01)]["gain"].to_numpy()
+    i = s9[(s9.law == "vfilos") & (s9.omega == 0.01)]["gain"].to_numpy()
+    expected = 1.5 / (op["ground_speed"] * math.cos(op["heading_offset"]) ** 3)
+    np.testing.assert_allclose(i / a, expected, rtol=0.01)
+
+
+def test_default_figures_draw():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = ad.regimes_figure()
+    assert len(fig.axes) == 3 and all(len(ax.lines) == 2 for ax in fig.axes)
+    plt.close(fig)
+    fig = ad.strong_current_figure()
+    assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 5        # 4 curves and the threshold
     plt.close(fig)

@@ -55,10 +55,10 @@ __all__ = [
     "SPEED", "DELTA", "ZETAS", "BETA_MAX", "LAW_NAMES",
     "design_gains", "make_laws",
     "operating_point", "controller_tf", "disturbance_tf", "heading_loop",
-    "sinusoid_response",
+    "sinusoid_response", "LINEAR_POINTS", "CHECK_OMEGAS", "linear_view",
     "step_change", "rotating_current", "gauss_markov", "circles", "strong_current",
-    "compare",
-    "bode_figure", "regimes_figure", "strong_current_figure",
+    "compare", "default_regimes",
+    "STRONG_SPEEDS", "bode_figure", "regimes_figure", "strong_current_figure",
 ]
 
 #: desired speed of every experiment, m/s
@@ -325,6 +325,60 @@ def sinusoid_response(vessel, laws, omegas, amplitude, mean_cross=0.0, periods=4
     return pd.DataFrame(rows)
 
 
+#: the operating points of :func:`linear_view`: ``{name: (mean cross-current, amplitude)}``, m/s
+LINEAR_POINTS = {"zero crab angle": (0.0, 0.05), "0.9 m/s cross-current": (0.9, 0.1)}
+#: the check frequencies of :func:`linear_view`, rad/s
+CHECK_OMEGAS = (0.01, 0.03, 0.1, 0.2)
+
+
+def linear_view(vessel=None, points=LINEAR_POINTS, omegas=CHECK_OMEGAS, zetas=ZETAS):
+    """The linearised cross-current -> cross-track transfer functions of both laws and gains at
+    each operating point, and their check in simulation (:func:`sinusoid_response`).
+
+    The heading loop is the autopilot's closed loop at the design speed
+    (:func:`heading_loop`); the operating point (:func:`operating_point`) gives the plant
+    gain, the heading offset, the ground speed and the input gain.
+
+    Parameters
+    ----------
+    vessel : Vessel3DOF, optional
+        Default: the Otter.
+    points : dict
+        ``{name: (mean cross-current, amplitude of its sinusoid)}``, m/s.
+    omegas : sequence of float
+        Check frequencies, rad/s.
+    zetas : sequence of float
+        Damping ratios of the gains (:func:`design_gains`).
+
+    Returns
+    -------
+    (curves, checks, operating_points)
+        ``curves``: ``{name: {"VFALOS, zeta = 1": TransferFunction, ...}}``; ``checks``:
+        ``{name: DataFrame}`` of :func:`sinusoid_response` with the ``predicted`` gain and the
+        relative ``error`` of the simulation against it; ``operating_points``: ``{name: dict}``.
+    """
+    from usvlos.vessels import Otter
+    vessel = Otter() if vessel is None else vessel
+    zetas = np.atleast_1d(np.asarray(zetas, dtype=float))
+    gains = dict(zip(LAW_NAMES, design_gains(zetas)))
+    H = heading_loop(vessel)
+    laws = make_laws(zetas)
+    curves, checks, ops = {}, {}, {}
+    for name, (mean, amp) in points.items():
+        op = operating_point(vessel, cross_current=mean)
+        kw = {k: op[k] for k in ("plant_gain", "heading_offset", "ground_speed", "input_gain")}
+        sim = sinusoid_response(vessel, laws, omegas, amp, mean_cross=mean)
+        sim["predicted"] = [abs(disturbance_tf(r.law, gains[r.law][r.run], H, **kw)(1j * r.omega))
+                            for r in sim.itertuples()]
+        sim["error"] = sim["gain"] / sim["predicted"] - 1
+        sim["zeta"] = zetas[sim["run"].to_numpy()]
+        curves[name] = {f"{_LABEL[law]}, zeta = {z:g}": disturbance_tf(law, gains[law][j], H, **kw)
+                        for j, z in enumerate(zetas) for law in LAW_NAMES}
+        checks[name] = sim
+        ops[name] = op
+    return curves, checks, ops
+
+
 # ----------------------------------------------------------------------------------------
 # The regimes
 
@@ -334,9 +388,9 @@ def _line(length=6000.0):
 
 def _kw(vessel):
     """Time grid: the Otter at its default 20 Hz steps and 10 Hz guidance; the kinematic
-    model (perfect heading, the nominal system) at 50 Hz."""
+    model (perfect heading, the nominal system) at 50 Hz. Both logged at 10 Hz."""
     if isinstance(vessel, Kinematic):
-        return dict(dt=0.02, guidance_rate=50.0)
+        return dict(dt=0.02, guidance_rate=50.0, log_rate=10.0)
     return {}
 
 
@@ -571,6 +625,28 @@ def compare(table, keys=("regime", "vessel", "zeta", "case")):
     return out
 
 
+def default_regimes():
+    """The three cases of :func:`regimes_figure`: a circle where adaptation wins, a rotating
+    current where it wins on the nominal model, and a step where integral action wins.
+
+    Returns
+    -------
+    (results, runs, titles, t_window)
+        The arguments of :func:`regimes_figure`.
+    """
+    from usvlos.vessels import Otter
+    otter = Otter()
+    _, circ = circles(otter, radii=[10.0], current_speeds=[0.6], zetas=[0.5])
+    _, rot = rotating_current(Kinematic(), periods=[600.0], zetas=[1.0])
+    _, step = step_change(otter, speeds_after=[0.9], zetas=[0.5])
+    lap = 2.0 * math.pi * 10.0 / SPEED
+    return ([circ[(10.0, 0.5)], rot[600.0], step[0.9]], [0, 0, 0],
+            ["Otter, circle R = 10 m, 0.6 m/s current, $\\zeta$ = 0.5: VFALOS better",
+             "nominal model, 0.5 m/s current turning once in 600 s, $\\zeta$ = 1: VFALOS better",
+             "Otter, current step to 0.9 m/s at 200 s, $\\zeta$ = 0.5: VFILOS better"],
+            [(3.0 * lap, 6.0 * lap), (300.0, 900.0), (150.0, 600.0)])
+
+
 # ----------------------------------------------------------------------------------------
 # Figures
 
@@ -579,28 +655,35 @@ def _plt():
     return plt
 
 
-def bode_figure(curves, checks=None, omega=np.geomspace(1e-3, 2.0, 400)):
-    """Bode magnitude of the cross-current -> cross-track error transfer functions.
+def bode_figure(curves=None, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
+                title_format="Otter, {}: cross-current to $y_e$"):
+    """Bode magnitude of the cross-current -> cross-track error transfer functions, one panel
+    per operating point, with the simulated gains as markers.
 
     Parameters
     ----------
-    curves : dict
-        ``{panel title: {label: TransferFunction}}``, one panel per entry (labels starting
-        with "VFALOS" or "VFILOS" take the law's line style).
+    curves : dict, optional
+        ``{panel name: {label: TransferFunction}}`` (labels starting with "VFALOS" or "VFILOS"
+        take the law's colour; the second gain is drawn thinner). Default: :func:`linear_view`
+        of the Otter.
     checks : dict, optional
-        ``{panel title: DataFrame}`` from :func:`sinusoid_response` (``law``, ``omega``,
-        ``gain``), drawn as markers on the panel.
+        ``{panel name: DataFrame}`` from :func:`sinusoid_response` (``law``, ``omega``,
+        ``gain``), drawn as markers.
     omega : array
         Frequencies, rad/s.
+    title_format : str
+        Panel title, ``{}`` taking the panel name.
     """
     import control as ct
 
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
+    if curves is None:
+        curves, checks, _ = linear_view()
     with style():
-        fig, axes = plt.subplots(1, len(curves), figsize=(DOUBLE, 2.6), squeeze=False,
+        fig, axes = plt.subplots(1, len(curves), figsize=(DOUBLE, 2.9), squeeze=False,
                                  sharey=True)
-        for ax, (title, tfs) in zip(axes[0], curves.items()):
+        for ax, (name, tfs) in zip(axes[0], curves.items()):
             for j, (label, G) in enumerate(tfs.items()):
                 law = "vfalos" if label.upper().startswith("VFALOS") else "vfilos"
                 mag = np.abs(ct.frequency_response(G, omega).frdata[0, 0])
@@ -608,26 +691,28 @@ def bode_figure(curves, checks=None, omega=np.geomspace(1e-3, 2.0, 400)):
                 if j >= 2:
                     st["lw"] = 0.8
                     st["ls"] = ":" if law == "vfilos" else "-."
-                ax.loglog(omega, mag, label=label, **st)
-            if checks is not None and title in checks:
+                ax.loglog(omega, mag, label=label.replace("zeta", r"$\zeta$"), **st)
+            if checks is not None and name in checks:
                 for law, mk in (("vfalos", "o"), ("vfilos", "x")):
-                    c = checks[title][checks[title]["law"] == law]
+                    c = checks[name][checks[name]["law"] == law]
                     ax.loglog(c["omega"], c["gain"], mk, color=_STYLE[law]["color"], ms=4,
                               mfc="none", label=f"{_LABEL[law]}, simulation")
             ax.set_xlabel(r"$\omega$ [rad/s]")
-            ax.set_title(title)
-            ax.legend(loc="lower center", fontsize=7)
+            ax.set_title(title_format.format(name))
         axes[0, 0].set_ylabel(r"$|y_e / v_c|$ [s]")
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=3)
     return fig
 
 
-def regimes_figure(results, runs, titles, t_window=None):
+def regimes_figure(results=None, runs=None, titles=None, t_window=None):
     """Cross-track error of both laws in a few cases, one panel each.
 
     Parameters
     ----------
-    results : list of dict
-        ``{law: Result}`` per panel.
+    results : list of dict, optional
+        ``{law: Result}`` per panel; default: :func:`default_regimes` (then the other
+        arguments come from it too).
     runs : list of int
         The run (batch entry) shown in each panel.
     titles : list of str
@@ -636,6 +721,8 @@ def regimes_figure(results, runs, titles, t_window=None):
     """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
+    if results is None:
+        results, runs, titles, t_window = default_regimes()
     with style():
         fig, axes = plt.subplots(len(results), 1, figsize=(DOUBLE, 1.5 * len(results)),
                                  squeeze=False)
@@ -648,15 +735,29 @@ def regimes_figure(results, runs, titles, t_window=None):
             if t_window is not None:
                 ax.set_xlim(*t_window[k])
         axes[-1, 0].set_xlabel("t [s]")
-        axes[0, 0].legend(loc="upper right", ncol=2)
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=2)
     return fig
 
 
-def strong_current_figure(grid, threshold=1.0):
+#: the current speeds of the strong-current experiment on the Otter, m/s
+STRONG_SPEEDS = tuple(round(0.1 * i, 6) for i in range(27))      # 0 to 2.6 m/s
+
+
+def strong_current_figure(grid=None, threshold=1.0):
     """Largest |y_e| (after the transient) against the current speed, per direction and gain,
-    both laws; the dotted line is the following threshold."""
+    both laws; the dotted line is the following threshold.
+
+    Parameters
+    ----------
+    grid : DataFrame, optional
+        From :func:`strong_current`; default: the Otter over :data:`STRONG_SPEEDS`.
+    """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
+    if grid is None:
+        from usvlos.vessels import Otter
+        grid, _ = strong_current(Otter(), STRONG_SPEEDS)
     dirs = list(dict.fromkeys(grid["direction_deg"]))
     with style():
         fig, axes = plt.subplots(1, len(dirs), figsize=(DOUBLE, 2.4), squeeze=False, sharey=True)
@@ -669,7 +770,8 @@ def strong_current_figure(grid, threshold=1.0):
                             label=rf"{_LABEL[law]}, $\zeta$ = {zeta:g}", **st)
             ax.axhline(threshold, color="0.4", lw=0.8, ls=":")
             ax.set_xlabel("current speed [m/s]")
-            ax.set_title(f"current towards {d:.0f} deg from the path")
-        axes[0, 0].set_ylabel(r"max $|y_e|$, $t \geq$ 300 s [m]")
-        axes[0, 0].legend(loc="upper left", fontsize=7)
+            ax.set_title(f"Otter at 1.5 m/s, current towards {d:.0f}° from the path")
+        axes[0, 0].set_ylabel(r"max $|y_e|$ over $t \geq$ 300 s [m]")
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=4)
     return fig

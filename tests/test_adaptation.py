@@ -169,3 +169,24 @@ def test_default_figures_draw():
     fig = ad.strong_current_figure()
     assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 5        # 4 curves and the threshold
     plt.close(fig)
+
+
+def test_bad_inputs_name_the_parameter():
+    kin = ul.vessels.Kinematic()
+    laws = ad.make_laws(1.0)
+    with pytest.raises(ValueError, match="amplitude"):
+        ad.sinusoid_response(kin, laws, [0.1], 0.0)
+    with pytest.raises(ValueError, match="periods"):
+        ad.sinusoid_response(kin, laws, [0.1], 0.1, periods=2.5)
+    with pytest.raises(ValueError, match="omegas"):
+        ad.sinusoid_response(kin, laws, [-0.1], 0.1)
+    with pytest.raises(ValueError, match="turns"):
+        ad.rotating_current(kin, turns=1.0)
+    with pytest.raises(ValueError, match="laps"):
+        ad.circles(kin, laps=1)
+    with pytest.raises(ValueError, match="radii"):
+        ad.circles(kin, radii=[-5.0])
+    with pytest.raises(ValueError, match="plant_gain"):
+        ad.disturbance_tf("vfalos", 0.01, plant_gain=0.0)
+    with pytest.raises(ValueError, match="vessel"):
+        ad.operating_point("otter")

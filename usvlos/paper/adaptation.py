@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from usvlos import paths as _paths
-from usvlos._validate import check_nonnegative, check_positive
+from usvlos._validate import check_finite, check_nonnegative, check_positive
 from usvlos.environment import Current
 from usvlos.guidance.laws import VFALOS, VFILOS
 from usvlos.metrics import rms as _rms
@@ -276,6 +276,8 @@ def disturbance_tf(law, gain, heading=None, delta=DELTA, plant_gain=SPEED, headi
     |G(j 0.01)| = 0.442 s
     """
     import control as ct
+    check_positive("plant_gain", plant_gain)
+    check_finite("input_gain", input_gain)
     s = ct.tf("s")
     H = ct.tf([1.0], [1.0]) if heading is None else heading
     C = controller_tf(law, gain, delta, heading_offset, ground_speed)
@@ -299,9 +301,13 @@ def sinusoid_response(vessel, laws, omegas, amplitude, mean_cross=0.0, periods=4
         ``amplitude`` (of y_e, m), ``gain`` = amplitude / current amplitude (s) and
         ``phase`` (rad, of y_e against the current).
     """
+    check_positive("amplitude", amplitude)
+    check_nonnegative("settle", settle)
+    if not (isinstance(periods, (int, np.integer)) and periods >= 1):
+        raise ValueError(f"periods={periods!r} must be a whole number >= 1")
     rows = []
     for omega in np.atleast_1d(np.asarray(omegas, dtype=float)):
-        check_positive("omega", omega)
+        check_positive("omegas", omega)
         T = 2.0 * math.pi / omega
         dur = settle + periods * T
         tt = np.arange(0.0, dur + 20.0, min(T / 64.0, 1.0))
@@ -471,6 +477,10 @@ def rotating_current(vessel, periods=(300.0, 600.0, 1200.0), speed=0.5, zetas=ZE
     (table, results)
         ``{period: {law: Result}}``.
     """
+    if not turns >= 1.5:
+        raise ValueError(f"turns={turns!r} must be >= 1.5 (the metrics use the last full turn "
+                         "after half a turn of settling)")
+    check_positive("speed", speed)
     tables, results = [], {}
     for T in periods:
         check_positive("periods", T)
@@ -527,9 +537,12 @@ def circles(vessel, radii=(10.0, 20.0, 50.0), current_speeds=(0.3, 0.6), zetas=Z
     (table, results)
         ``{(radius, zeta): {law: Result}}``.
     """
+    if not laps >= 2:
+        raise ValueError(f"laps={laps!r} must be >= 2 (the metrics use the last half)")
     tables, results = [], {}
-    cs = np.asarray(current_speeds, dtype=float)
+    cs = check_nonnegative("current_speeds", current_speeds)
     for R in radii:
+        check_positive("radii", R)
         circle = _paths.Circle(center=(0.0, 0.0), radius=R, clockwise=True)
         duration = laps * 2.0 * math.pi * R / SPEED
         for zeta in np.atleast_1d(zetas):

@@ -33,7 +33,8 @@ from numba.extending import overload
 from usvlos import _jit_cache
 from usvlos.guidance.law import GuidanceLaw
 
-__all__ = ["COLUMNS", "STATUS", "log_columns", "engine", "resolve", "LawCompileError"]
+__all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "log_columns", "engine", "resolve",
+           "LawCompileError"]
 
 #: the quantities the loop can log, in kernel order (each law adds its states after them)
 COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "y_e", "e_v",
@@ -42,7 +43,11 @@ COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "
 #: the per-run status columns: step at which the path's end was reached (-1: not), step at
 #: which the state became non-finite (-1: never), number of log rows written, step at which
 #: the law returned a non-finite heading (-1: never)
-STATUS = ("end_step", "fail_step", "rows", "law_step")
+STATUS = ("end_step", "fail_step", "rows", "law_step", "log_full")
+#: the metrics the loop accumulates as a run advances, in the order of its metrics array
+#: (those of :data:`usvlos.metrics.METRICS` but the time to complete, which is the status)
+LOOP_METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "overshoot",
+                "settling_time", "effort_tau_r", "tv_n")
 
 
 def log_columns(law_cls):
@@ -106,7 +111,7 @@ def _rk4(vp, s, n1c, n2c, cn, ce, d0, d1, d2, psi_d, h):
 def _run_one(i, vessel_params, controller_params, segments, closed, path_length, back, ahead,
              law_params, speed_mode, speed_params, initial_states, initial_s, current,
              disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
-             log_index, log, status):
+             log_index, log, store_log, metric_options, metrics, status):
     vp = vessel_params
     cp = controller_params
     spg = steps_per_update
@@ -119,6 +124,8 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     kn = noise.shape[1]
     ncol = log_index.shape[0]
     s_prev = initial_s[i]
+    x_end, y_end = _point_at(segments, closed, path_length, path_length)[:2]
+    end_r2 = 4.0 * ahead * ahead
     i_prev = 0
     first = True
     if not math.isnan(s_prev):
@@ -137,9 +144,24 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     sp = xp = yp = gp = kap = ye = 0.0
     U = beta_c = 0.0
     row = 0
+    # metrics, accumulated on the logged samples exactly as usvlos.metrics computes them
+    t_lo = metric_options[0]           # start of the window (t_start - 1e-9, or -inf)
+    eps = metric_options[1]            # settling band
+    m_iae = m_ise = m_itae = m_dur = m_eff = m_tv = 0.0
+    m_max = -np.inf
+    m_t0 = 0.0
+    m_nwin = 0
+    m_prev_t = m_prev_ay = m_prev_tau = m_prev_n1 = m_prev_n2 = 0.0
+    m_prev_in = False
+    m_side = 0.0
+    m_far = 0.0
+    m_beyond = False
+    m_settle = np.nan
+    m_pending = False
     status[i, ST_END] = -1
     status[i, ST_FAIL] = -1
     status[i, ST_LAW] = -1
+    status[i, ST_LOG] = 0
     for k in range(nsteps + 1):
         done = False
         if k % spg == 0:
@@ -157,7 +179,12 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
                     segments, closed, path_length, xm, ym, s_prev, i_prev, back, ahead)
             s_prev = sp
             if stop_at_end and (not closed) and sp >= path_length:
-                done = True
+                # the end is reached when the tracked projection is there AND the vessel
+                # itself is near the end point (noise alone cannot complete a path)
+                dxe = s[0] - x_end
+                dye = s[1] - y_end
+                if dxe * dxe + dye * dye <= end_r2:
+                    done = True
             U = math.hypot(s[3], s[4])
             beta_c = math.atan2(s[4], s[3]) if U > 1e-9 else 0.0
             inputs = _Inputs(k * dt, gp, ye, kap, sp, U, beta_c, xm, ym, xp, yp, tg)
@@ -203,10 +230,51 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             vals[C_U] = U
             vals[C_beta_c] = beta_c
 #@LAW_LOG
-            if row < log.shape[2]:
+            if store_log:
+                if row >= log.shape[2]:         # the log is full: stop, the caller reruns
+                    status[i, ST_LOG] = 1
+                    break
                 for j in range(ncol):
                     log[i, j, row] = vals[log_index[j]]
-                row += 1
+            # metrics of this sample
+            t_now = k * dt
+            ay = abs(ye)
+            atau = abs(tau_r)
+            if row == 0:
+                m_side = 1.0 if ye > 0.0 else (-1.0 if ye < 0.0 else 0.0)
+                m_settle = t_now
+            far = -m_side * ye
+            if far > 0.0:
+                m_beyond = True
+                if far > m_far:
+                    m_far = far
+            if ay >= eps:
+                m_pending = True
+            elif m_pending:
+                m_settle = t_now
+                m_pending = False
+            if t_now >= t_lo:
+                if m_nwin == 0:
+                    m_t0 = t_now
+                if ay > m_max:
+                    m_max = ay
+                if m_prev_in:
+                    h = 0.5 * (t_now - m_prev_t)
+                    m_iae += h * (m_prev_ay + ay)
+                    m_ise += h * (m_prev_ay * m_prev_ay + ay * ay)
+                    m_itae += h * ((m_prev_t - m_t0) * m_prev_ay + (t_now - m_t0) * ay)
+                    m_dur += t_now - m_prev_t
+                    m_eff += h * (m_prev_tau + atau)
+                m_nwin += 1
+                m_prev_in = True
+            if row > 0 and t_now > t_lo:
+                m_tv += abs(n1c - m_prev_n1) + abs(n2c - m_prev_n2)
+            m_prev_t = t_now
+            m_prev_ay = ay
+            m_prev_tau = atau
+            m_prev_n1 = n1c
+            m_prev_n2 = n2c
+            row += 1
         if done:
             status[i, ST_END] = k
             break
@@ -234,30 +302,40 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             break
         _vessel_after_step(vp, s, psi_d, cn, ce)
     status[i, ST_ROWS] = row
+    metrics[i, M_iae] = m_iae
+    metrics[i, M_ise] = m_ise
+    metrics[i, M_itae] = m_itae
+    metrics[i, M_mean_abs_ye] = m_iae / m_dur if m_dur > 0.0 else np.nan
+    metrics[i, M_rms_ye] = math.sqrt(m_ise / m_dur) if m_dur > 0.0 else np.nan
+    metrics[i, M_max_abs_ye] = m_max if m_nwin > 0 else np.nan
+    metrics[i, M_overshoot] = m_far if (m_side != 0.0 and m_beyond) else 0.0
+    metrics[i, M_settling_time] = np.nan if m_pending else m_settle
+    metrics[i, M_effort_tau_r] = m_eff
+    metrics[i, M_tv_n] = m_tv
 
 
 @numba.njit(cache=CACHE, parallel=True, error_model="numpy")
 def run_batch(vessel_params, controller_params, segments, closed, path_length, back, ahead,
               law_params, speed_mode, speed_params, initial_states, initial_s, current,
               disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
-              log_index, log, status):
+              log_index, log, store_log, metric_options, metrics, status):
     for i in numba.prange(initial_states.shape[0]):
         _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
                  ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
                  current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
-                 stop_at_end, log_index, log, status)
+                 stop_at_end, log_index, log, store_log, metric_options, metrics, status)
 
 
 @numba.njit(cache=CACHE, error_model="numpy")
 def run_serial(vessel_params, controller_params, segments, closed, path_length, back, ahead,
                law_params, speed_mode, speed_params, initial_states, initial_s, current,
                disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
-               log_index, log, status):
+               log_index, log, store_log, metric_options, metrics, status):
     for i in range(initial_states.shape[0]):
         _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
                  ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
                  current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
-                 stop_at_end, log_index, log, status)
+                 stop_at_end, log_index, log, store_log, metric_options, metrics, status)
 '''
 
 _HEADER = '''# Generated by usvlos._engine from its template for {law} on {vessel}; do not edit.
@@ -327,6 +405,7 @@ def _constants(cls):
     lines = [f"N_VALUES = {len(log_columns(cls))}"]
     lines += [f"C_{c} = {j}" for j, c in enumerate(COLUMNS)]      # C_u and C_U differ
     lines += [f"ST_{name.split('_')[0].upper()} = {j}" for j, name in enumerate(STATUS)]
+    lines += [f"M_{name} = {j}" for j, name in enumerate(LOOP_METRICS)]
     return "\n".join(lines)
 
 

@@ -12,7 +12,7 @@ import numbers
 import numpy as np
 import pandas as pd
 
-__all__ = ["compute", "iae", "ise", "itae", "rms", "overshoot", "settling_time",
+__all__ = ["compute", "check_options", "iae", "ise", "itae", "rms", "overshoot", "settling_time",
            "total_variation", "METRICS"]
 
 METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "overshoot",
@@ -43,6 +43,26 @@ def _check_eps(eps):
             or not math.isfinite(eps) or eps <= 0):
         raise ValueError(f"eps={eps!r} must be a finite settling band > 0 m")
     return float(eps)
+
+
+def check_options(t_start, eps):
+    """Check the metric options before any sample exists (as :func:`usvlos.simulate` does):
+    ``t_start`` None or a finite time >= 0 s, ``eps`` a finite band > 0 m.
+
+    Examples
+    --------
+    >>> check_options(20.0, 0.5)
+    >>> check_options(-5.0, 0.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: t_start=-5.0 must be None or a finite time >= 0 s
+    """
+    _check_eps(eps)
+    if t_start is None:
+        return
+    if (isinstance(t_start, (bool, np.bool_)) or not isinstance(t_start, numbers.Real)
+            or not math.isfinite(t_start) or t_start < 0):
+        raise ValueError(f"t_start={t_start!r} must be None or a finite time >= 0 s")
 
 
 def _check_t_start(t_start, t):

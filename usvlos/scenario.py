@@ -89,7 +89,8 @@ class Scenario:
     current : Current, optional
     initial : dict, optional
         Initial state entries among ``x, y, psi, u, v, r, n1, n2`` and ``s`` (the arc length
-        from which the projection starts following the path; default: the closest point).
+        from which the projection starts following the path; default: 0, the start, on an
+        open path, and the point closest to the vessel on a closed path).
         ``|u|`` and ``|v|`` are at most :data:`ENVELOPE_FACTOR` times ``vessel.max_speed``,
         ``|r|`` at most that times ``vessel.max_yaw_rate``.
     guidance_rate : float

@@ -14,6 +14,9 @@ with the result computed so far attached.
 
 from __future__ import annotations
 
+import math
+import numbers
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,7 +24,7 @@ import pandas as pd
 
 from usvlos import _engine
 from usvlos import metrics as _metrics
-from usvlos._engine import COLUMNS, STATUS, log_columns
+from usvlos._engine import COLUMNS, LOOP_METRICS, STATUS, log_columns
 from usvlos._validate import as_batch
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.law import GuidanceLaw
@@ -33,8 +36,8 @@ __all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METR
 
 #: the columns the metrics need (what a sweep logs)
 METRIC_COLUMNS = ("t", "s", "y_e", "tau_r", "n1_cmd", "n2_cmd")
-_ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW = (STATUS.index(c) for c in
-                                        ("end_step", "fail_step", "rows", "law_step"))
+_ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW, _ST_LOG = (
+    STATUS.index(c) for c in ("end_step", "fail_step", "rows", "law_step", "log_full"))
 
 
 class SimulationError(RuntimeError):
@@ -48,7 +51,8 @@ class SimulationError(RuntimeError):
 # ----------------------------------------------------------------------------------------
 # The Python face
 
-def simulate(vessel, path=None, law=None, *, columns=None, parallel=None, **options):
+def simulate(vessel, path=None, law=None, *, columns=None, log=True, t_start=None, eps=0.5,
+             parallel=None, max_log_bytes=None, **options):
     """Simulate N runs of a vessel following a path with a guidance law.
 
     ``simulate(vessel, path, law, duration=..., dt=..., ...)`` or ``simulate(scenario, law)``;
@@ -62,9 +66,21 @@ def simulate(vessel, path=None, law=None, *, columns=None, parallel=None, **opti
     path : path, optional (with a vessel)
     law : GuidanceLaw
     columns : sequence of str, optional
-        Columns to log (default: all of :data:`COLUMNS`); ``t`` is always logged.
+        Columns to log (default: all of :data:`COLUMNS` and the law's states); ``t`` is
+        always logged.
+    log : bool
+        Keep the per-step log (default). ``False``: keep only the metrics, which the loop
+        accumulates as each run advances (memory O(N), no log; :meth:`Result.metrics` then
+        returns them, for the ``t_start`` and ``eps`` given here).
+    t_start, eps : float, optional
+        The options of the metrics the loop accumulates (see :func:`usvlos.metrics.compute`).
     parallel : bool, optional
         Spread the runs over the cores (default: when N > 1).
+    max_log_bytes : int, optional
+        Refuse, before it starts, a request whose log could exceed this many bytes (default:
+        a quarter of the machine's memory). The log grows with the rows the runs really log
+        (a run that reaches the end of its path early costs what it ran); the bound is
+        checked against the longest possible log, ``duration`` at the logging rate.
     **options
         Fields of :class:`Scenario` (``duration``, ``dt``, ``speed``, ``current``, ...).
 
@@ -83,6 +99,12 @@ def simulate(vessel, path=None, law=None, *, columns=None, parallel=None, **opti
     >>> m = res.metrics(t_start=100.0)
     >>> print(f"mean |y_e| after 100 s: {m['mean_abs_ye'][0]:.2f} m")
     mean |y_e| after 100 s: 0.93 m
+    >>> fast = ul.simulate(ul.vessels.Otter(), path, law, duration=300.0, speed=1.5, seed=0,
+    ...                    current=ul.Current(speed=0.3, direction=np.deg2rad(30)),
+    ...                    initial=dict(x=0.0, y=20.0, psi=0.0), log=False, t_start=100.0)
+    >>> m = fast.metrics(t_start=100.0)
+    >>> print(f"{m['mean_abs_ye'][0]:.2f} m, no log kept: {fast.log is None}")
+    0.93 m, no log kept: True
     """
     if isinstance(vessel, Scenario):
         scenario = vessel.replace(**options) if options else vessel
@@ -97,7 +119,16 @@ def simulate(vessel, path=None, law=None, *, columns=None, parallel=None, **opti
     if not isinstance(law, GuidanceLaw):
         raise ValueError(f"law={law!r} must be a guidance law of usvlos.guidance")
     law.check_path(scenario.path)
-    return _simulate(scenario, law, columns=columns, parallel=parallel)
+    if not isinstance(log, (bool, np.bool_)):
+        raise ValueError(f"log={log!r} must be True or False")
+    _metrics.check_options(t_start, eps)
+    if t_start is not None and t_start >= scenario.duration:
+        raise ValueError(f"t_start={t_start!r} s must be before the end of the run, duration="
+                         f"{scenario.duration!r} s")
+    if not log and columns is not None:
+        raise ValueError(f"columns={columns!r} has no effect with log=False (no log is kept)")
+    return _simulate(scenario, law, columns=columns, parallel=parallel, log=bool(log),
+                     t_start=t_start, eps=eps, max_log_bytes=max_log_bytes)
 
 
 def _log_columns(columns, law):
@@ -119,7 +150,10 @@ def _initial_states(scenario, n):
     for j, key in enumerate(_INITIAL_KEYS[:8]):
         X0[:, j] = as_batch(f"initial[{key!r}]", scenario.initial.get(key, 0.0), n)
     scenario.vessel.check_initial(X0)
-    S0 = as_batch("initial['s']", scenario.initial.get("s", np.nan), n)
+    # an open path is followed from its start unless initial['s'] says otherwise; a closed
+    # path from the point closest to the vessel (NaN: project over the whole path)
+    default_s = np.nan if scenario.path.closed else 0.0
+    S0 = as_batch("initial['s']", scenario.initial.get("s", default_s), n)
     if np.any(S0[np.isfinite(S0)] < 0) or (not scenario.path.closed
                                            and np.any(S0[np.isfinite(S0)] > scenario.path.length)):
         raise ValueError(f"initial['s']={scenario.initial.get('s')!r} must lie in [0, path "
@@ -135,40 +169,117 @@ def _speed_arrays(scenario, n):
     return SPEED_CONSTANT, SP
 
 
-def _simulate(scenario, law, columns=None, parallel=None):
+def _default_log_budget():
+    """A quarter of the machine's physical memory, bytes."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
+    except (ValueError, OSError, AttributeError):      # pragma: no cover - not POSIX
+        return 4 * 2 ** 30
+
+
+def _gib(nbytes):
+    return f"{nbytes / 2 ** 30:.3g} GiB"
+
+
+def _initial_capacity(scenario, n_rows_max):
+    """Log rows to allocate at first: every row for a run that can only end at ``duration``;
+    for an open path that stops at its end, the rows of twice the time to sail it at the
+    lowest desired speed, plus 5 minutes (the log grows if a run needs more)."""
+    path = scenario.path
+    if path.closed or not scenario.stop_at_end:
+        return n_rows_max
+    speed = scenario.speed
+    u_min = float(speed.u_min) if isinstance(speed, SpeedLaw) else float(np.min(speed))
+    t_est = 2.0 * path.length / max(u_min, 1e-3) + 300.0
+    rows = int(math.ceil(t_est / (scenario.log_every * scenario.dt))) + 2
+    return min(n_rows_max, rows)
+
+
+def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None, eps=0.5,
+              max_log_bytes=None):
     n = scenario.batch_size(law)
-    cols = _log_columns(columns, law)
+    cols = _log_columns(columns, law) if log else ()
     every = log_columns(type(law))
     col_idx = np.array([every.index(c) for c in cols], dtype=np.int64)
     spg, log_every, nsteps = scenario.steps_per_update, scenario.log_every, scenario.nsteps
-    seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
-    times = np.arange(nsteps // spg + 2) * (spg * scenario.dt)
+    n_rows_max = nsteps // log_every + 2     # + the row of a run that ends between log rows
+    budget = _default_log_budget() if max_log_bytes is None else max_log_bytes
+    if isinstance(budget, (bool, np.bool_)) or not isinstance(budget, numbers.Real) or budget <= 0:
+        raise ValueError(f"max_log_bytes={max_log_bytes!r} must be a positive number of bytes")
     current = scenario.current or Current()
+    disturbance = scenario.disturbance or Disturbance()
+    noise_model = scenario.noise or SensorNoise()
+    k_env = nsteps // spg + 2                # guidance updates of the longest run
+    varying = [(not current.is_constant) * 2, any(disturbance.std) * 3,
+               (noise_model.position_std > 0 or noise_model.heading_std > 0) * 3]
+    env_bytes = 8 * n * k_env * sum(varying)  # time-varying environment tables
+    worst = 8 * n * len(cols) * n_rows_max
+    if worst + env_bytes > budget:
+        what = (f"the log of this request could reach {_gib(worst)} ({n} run(s) x {len(cols)} "
+                f"columns x {n_rows_max} rows of {scenario.log_every * scenario.dt:g} s)")
+        if env_bytes:
+            what += f" and its time-varying environment {_gib(env_bytes)}"
+        raise ValueError(
+            f"{what}, more than the memory budget max_log_bytes={_gib(budget)}; log fewer "
+            "columns (columns=...), log less often (log_rate=...), keep only the metrics "
+            "(log=False), or shorten the duration")
+    seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
+    times = np.arange(k_env if any(varying) else 1) * (spg * scenario.dt)
     cur = np.ascontiguousarray(current.sample(seeds, times, n))
-    dist = np.ascontiguousarray((scenario.disturbance or Disturbance()).sample(seeds, times, n))
-    noise = np.ascontiguousarray((scenario.noise or SensorNoise()).sample(seeds, times, n))
+    dist = np.ascontiguousarray(disturbance.sample(seeds, times, n))
+    noise = np.ascontiguousarray(noise_model.sample(seeds, times, n))
     X0, S0 = _initial_states(scenario, n)
     smode, SP = _speed_arrays(scenario, n)
     vessel = scenario.vessel
     cp = vessel.controller_vector(scenario.controller)
     path = scenario.path
-    nrows = nsteps // log_every + 2          # + the row of a run that ends between log rows
-    LOG = np.full((n, len(cols), nrows), np.nan)
-    status = np.zeros((n, len(STATUS)), dtype=np.int64)
-    back, ahead = (float(x) for x in scenario.search_window)
+    LP = law.matrix(n)
+    options = np.array([-np.inf if t_start is None else float(t_start) - 1e-9, float(eps)])
     loop = _engine.engine(type(law), type(vessel))
     run = loop.run_batch if (parallel if parallel is not None else n > 1) else loop.run_serial
-    args = (vessel.params(), cp, path.segments, bool(path.closed), float(path.length), back,
-            ahead, law.matrix(n), smode, SP, X0, S0, cur, dist, noise, float(scenario.dt),
-            nsteps, spg, log_every, bool(scenario.stop_at_end), col_idx, LOG, status)
-    try:
-        run(*args)
-    except Exception as e:              # numba's typing and lowering errors
-        if type(e).__module__.startswith("numba"):
-            raise _engine.compile_error(type(law), e) from e
-        raise
+    back, ahead = (float(x) for x in scenario.search_window)
+    status = np.zeros((n, len(STATUS)), dtype=np.int64)
+    metrics = np.full((n, len(LOOP_METRICS)), np.nan)
+
+    def launch(idx, capacity):
+        """Run the runs ``idx`` with a log of ``capacity`` rows; returns their log."""
+        m = idx.size
+        buf = np.full((m, len(cols), capacity if log else 0), np.nan)
+        st = np.zeros((m, len(STATUS)), dtype=np.int64)
+        me = np.full((m, len(LOOP_METRICS)), np.nan)
+        args = (vessel.params(), cp, path.segments, bool(path.closed), float(path.length),
+                back, ahead, LP[idx], smode, SP[idx], X0[idx], S0[idx], cur[idx], dist[idx],
+                noise[idx], float(scenario.dt), nsteps, spg, log_every,
+                bool(scenario.stop_at_end), col_idx, buf, bool(log), options, me, st)
+        try:
+            run(*args)
+        except Exception as e:              # numba's typing and lowering errors
+            if type(e).__module__.startswith("numba"):
+                raise _engine.compile_error(type(law), e) from e
+            raise
+        status[idx] = st
+        metrics[idx] = me
+        return buf
+
+    everyone = np.arange(n)
+    capacity = _initial_capacity(scenario, n_rows_max) if log else 0
+    LOG = launch(everyone, capacity)
+    full = np.flatnonzero(status[:, _ST_LOG] > 0)
+    while full.size:                         # runs that needed more rows: rerun them (the
+        capacity = min(2 * capacity, n_rows_max)    # same inputs give the same numbers)
+        more = launch(full, capacity)
+        used = int(status[:, _ST_ROWS].max())
+        if LOG.shape[2] < used:
+            grown = np.full((n, len(cols), used), np.nan)
+            grown[:, :, :LOG.shape[2]] = LOG
+            LOG = grown
+        LOG[full, :, :more.shape[2]] = more[:, :, :LOG.shape[2]]
+        full = full[status[full, _ST_LOG] > 0]
     used = int(status[:, _ST_ROWS].max()) if n else 0
-    res = Result(scenario=scenario, law=law, columns=cols, log=LOG[:, :, :used], status=status)
+    table = pd.DataFrame({name: metrics[:, j] for j, name in enumerate(LOOP_METRICS)})
+    res = Result(scenario=scenario, law=law, columns=cols,
+                 log=LOG[:, :, :used] if log else None, status=status,
+                 loop_metrics=table, metric_options=(t_start, float(eps)))
     bad_law = np.flatnonzero(status[:, _ST_LAW] >= 0)
     if bad_law.size:
         i = bad_law[0]
@@ -193,28 +304,45 @@ class Result:
 
     Attributes
     ----------
-    log : ndarray, shape (N, len(columns), rows)
+    log : ndarray, shape (N, len(columns), rows), or None
         Logged quantities (one contiguous time series per run and column); samples after a
-        run's end are NaN.
+        run's end are NaN. None for a run with ``log=False``.
     status : ndarray, shape (N, len(STATUS))
         Per run, the columns of :data:`usvlos._engine.STATUS`: step at which the path end
         was reached (-1: not), step of failure (-1: none), number of rows logged, step at
-        which the law returned a non-finite heading (-1: never).
+        which the law returned a non-finite heading (-1: never), whether the log ran full.
+    loop_metrics : DataFrame
+        The metrics the loop accumulated (:data:`usvlos._engine.LOOP_METRICS`) for
+        ``metric_options`` ``(t_start, eps)``.
     """
 
     scenario: Scenario
     law: GuidanceLaw
     columns: tuple
-    log: np.ndarray
+    log: np.ndarray | None
     status: np.ndarray
+    loop_metrics: pd.DataFrame | None = None
+    metric_options: tuple = (None, 0.5)
     _df: pd.DataFrame | None = field(default=None, repr=False)
 
     @property
     def n_runs(self):
-        return self.log.shape[0]
+        return self.status.shape[0]
+
+    @property
+    def failed(self):
+        """Whether each run stopped on a non-finite state or heading (bool array)."""
+        return self.status[:, _ST_FAIL] >= 0
+
+    def _need_log(self):
+        if self.log is None:
+            raise ValueError("this result keeps no log (simulate(..., log=False)); only its "
+                             "metrics() are available: simulate with log=True for the time "
+                             "series")
 
     def __getitem__(self, name):
         """``res["y_e"]``: one logged quantity as an ``(N, rows)`` array (NaN after the end)."""
+        self._need_log()
         try:
             j = self.columns.index(name)
         except ValueError:
@@ -249,6 +377,7 @@ class Result:
     @property
     def df(self):
         """The log as a long DataFrame with a ``run`` column (built once, on first use)."""
+        self._need_log()
         if self._df is None:
             rows = self.status[:, _ST_ROWS]
             mask = np.arange(self.log.shape[2])[None, :] < rows[:, None]
@@ -260,13 +389,18 @@ class Result:
 
     def run(self, i):
         """The log of run ``i`` as a DataFrame."""
+        self._need_log()
         if not 0 <= i < self.n_runs:
             raise IndexError(f"run={i} is out of range for {self.n_runs} runs")
         rows = self.status[i, _ST_ROWS]
         return pd.DataFrame(self.log[i, :, :rows].T, columns=list(self.columns))
 
     def metrics(self, t_start=None, eps=0.5, parameters=True):
-        """Path-following metrics per run (EQUATIONS.md section 5), one row per run.
+        """Path-following metrics per run (``docs/theory.md`` section 5), one row per run.
+
+        The loop accumulates them as the runs advance, for the ``t_start`` and ``eps`` given
+        to :func:`simulate`; for other options they are computed from the log (the two
+        agree to rounding, about 1e-15 relative).
 
         Parameters
         ----------
@@ -278,12 +412,31 @@ class Result:
         parameters : bool
             Prepend the per-run parameters.
         """
-        need = [c for c in METRIC_COLUMNS if c not in self.columns]
-        if need:
-            raise ValueError(f"metrics need the logged columns {need}")
-        table = _metrics.compute(self["t"], self["y_e"], tau_r=self["tau_r"],
-                                 n_cmd=(self["n1_cmd"], self["n2_cmd"]),
-                                 t_start=t_start, eps=eps, end_time=self.end_time)
+        _metrics.check_options(t_start, eps)
+        same = (self.loop_metrics is not None
+                and (t_start is None) == (self.metric_options[0] is None)
+                and (t_start is None or float(t_start) == float(self.metric_options[0]))
+                and float(eps) == self.metric_options[1])
+        if same:
+            table = self.loop_metrics.copy()
+            table["time_to_complete"] = self.end_time
+        elif self.log is None:
+            raise ValueError(f"metrics(t_start={t_start!r}, eps={eps!r}): this result keeps no "
+                             f"log and its loop computed the metrics for t_start="
+                             f"{self.metric_options[0]!r}, eps={self.metric_options[1]!r}; pass "
+                             "those options to simulate(..., log=False, t_start=..., eps=...)")
+        else:
+            table = self.log_metrics(t_start=t_start, eps=eps)
         if parameters:
             table = pd.concat([self.parameters(), table], axis=1)
         return table
+
+    def log_metrics(self, t_start=None, eps=0.5):
+        """The metrics computed from the log by :func:`usvlos.metrics.compute` (the reference
+        form of what the loop accumulates)."""
+        need = [c for c in METRIC_COLUMNS if c not in self.columns]
+        if need:
+            raise ValueError(f"metrics need the logged columns {need}")
+        return _metrics.compute(self["t"], self["y_e"], tau_r=self["tau_r"],
+                                n_cmd=(self["n1_cmd"], self["n2_cmd"]),
+                                t_start=t_start, eps=eps, end_time=self.end_time)

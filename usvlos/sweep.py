@@ -3,7 +3,7 @@
 :func:`sweep` runs the full Cartesian product of a grid of law parameters times a list of
 seeds on one :class:`~usvlos.simulate.Scenario` and returns one row of metrics per run. The
 runs are cut into chunks, each simulated as ONE batch call of :func:`usvlos.simulate`
-(logging only :data:`usvlos.simulate.METRIC_COLUMNS`), either in this process (the numba
+(with ``log=False``: the loop accumulates the metrics, no log is kept), either in this process (the numba
 kernel spreads a chunk over the cores) or on any :class:`concurrent.futures.Executor`
 (a ``ProcessPoolExecutor``, or ``client.get_executor()`` of a dask.distributed client).
 
@@ -99,11 +99,10 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from usvlos.control import default_controller
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
+from usvlos._engine import STATUS
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
-from usvlos.vessels import Vessel3DOF
 
 try:                                     # POSIX record locks; not on Windows
     import fcntl
@@ -170,10 +169,10 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
     params = _law_arguments(cls, fixed, names, values.T)
     runs = scenario.replace(seed=np.asarray(seeds, dtype=np.int64))
     try:
-        res = simulate(runs, cls(**params), columns=METRIC_COLUMNS, parallel=parallel)
+        res = simulate(runs, cls(**params), log=False, t_start=t_start, eps=eps,
+                       parallel=parallel)
     except SimulationError as e:
-        status = e.result.status
-        bad = int(np.flatnonzero(status[:, 1] >= 0)[0])
+        bad = int(np.flatnonzero(e.result.status[:, STATUS.index("fail_step")] >= 0)[0])
         what = ", ".join(f"{n}={float(values[bad, j])!r}" for j, n in enumerate(names))
         raise SweepError(f"run {first_run + bad} ({what}, seed={int(seeds[bad])}) of the "
                          f"{cls.name} sweep failed: {e}") from None
@@ -323,9 +322,6 @@ def _check_fixed(cls, fixed, names):
         if not f.init or f.name in names:
             continue
         v = fixed.get(f.name, f.default)
-        if isinstance(v, (bool, np.bool_)):         # a switch stays a bool
-            out[f.name] = bool(v)
-            continue
         if np.ndim(v) != 0 or isinstance(v, (str, bytes)):
             raise ValueError(f"fixed[{f.name!r}]={v!r} must be a scalar (sweep a parameter "
                              "through grid=)")
@@ -610,13 +606,11 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     sc = _canon(scenario, "scenario")
     del sc["seed"]                       # the seeds are listed below
     vessel = scenario.vessel
-    controller = scenario.controller
-    if controller is None and isinstance(vessel, Vessel3DOF):
-        controller = default_controller(vessel)
+    controller = (None if vessel.controller_design is None
+                  else vessel.controller_vector(scenario.controller))
     sc["kernel_inputs"] = {           # what the kernel receives, defaults resolved
         "vessel_params": _canon(vessel.params(), "vessel.params()"),
-        "controller_params": _canon(controller.params() if controller is not None else None,
-                                    "controller.params()"),
+        "controller_params": _canon(controller, "controller.params()"),
         "path_segments": _canon(scenario.path.segments, "path.segments"),
         "path_closed": bool(scenario.path.closed),
         "path_length": float(scenario.path.length),

@@ -205,9 +205,9 @@ def small_study():
     sc = LINE.replace(duration=60.0, current=ul.Current(speed=0.2, direction=1.0),
                       initial=dict(u=1.5, y=2.0))
     sp = cmp.default_spaces()
-    tuned = cmp.tune_all(sc, {n: sp[n] for n in ("los", "vfalos")}, budget=8, seed=0,
-                         objective=cmp.Objective(require_complete=False))
-    laws = {n: tr.law for n, tr in tuned.items()}
+    tuned = cmp.tune_all(sc, {n: sp[n] for n in ("los", "tlos", "vfilos", "vfalos")}, budget=8,
+                         seed=0, objective=cmp.Objective(require_complete=False))
+    laws = cmp.laws_of(tuned)
     results, table = cmp.evaluate(laws, {"line": sc})
     return tuned, laws, results, table, sc
 
@@ -216,20 +216,144 @@ def test_figures_draw_the_results(small_study):
     tuned, laws, results, table, sc = small_study
     fig = cmp.tuning_figure(tuned)
     assert isinstance(fig, matplotlib.figure.Figure)
-    assert [ln.get_label() for ln in fig.axes[0].lines[:2]] == ["LOS", "VFALOS"]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["LOS", "TLOS", "VFILOS", "VFALOS"]          # in LAW_ORDER, off the axes
     fig = cmp.paths_figure(results, table, laws=("los", "vfalos"))
     assert len(fig.axes) == 2
     rms = table.loc[table["law"] == "vfalos", "rms_ye"].iloc[0]
     assert f"{rms:.2f} m" in fig.axes[1].get_title()
     fig = cmp.cross_track_figure(results)
     assert len(fig.axes) == 1 and fig.axes[0].get_title() == "line"
-    mc = cmp.monte_carlo(LAKE_SHORT.replace(duration=20.0), laws, [0, 1])
-    fig = cmp.monte_carlo_figure(mc)
+    assert fig.axes[0].get_legend() is None and len(fig.legends) == 1
+    study = cmp.lake_study(laws, seeds=[0, 1], scenario=LAKE_SHORT)
+    fig = cmp.monte_carlo_figure(study.metrics)
     assert len(fig.axes) == 3
     env = {n: cmp.robustness_envelope(sc, law, DIRS, [0.0, 0.2], t_start=20.0,
                                       threshold=5.0)[0] for n, law in laws.items()}
     fig = cmp.envelope_figure(env)
     ax = fig.axes[0]
     assert ax.name == "polar"
+    assert "clockwise from north" in ax.get_title() and "towards" in ax.get_title()
     r = ax.lines[0].get_ydata()
     assert r.size == DIRS.size + 1 and r[0] == r[-1]      # closed curve
+
+
+def test_vfilos_and_vfalos_are_drawn_so_that_both_show_where_they_coincide(small_study):
+    _, _, results, _, _ = small_study
+    fig = cmp.cross_track_figure(results)
+    lines = {ln.get_label(): ln for ln in fig.axes[0].lines}
+    vfi, vfa = lines["VFILOS"], lines["VFALOS"]
+    # VFILOS dashed, on top of a wider solid VFALOS
+    assert vfi.get_linestyle() == "--" and vfa.get_linestyle() == "-"
+    assert vfa.get_linewidth() > vfi.get_linewidth() + 0.5
+    order = [ln.get_label() for ln in fig.axes[0].lines]
+    assert order.index("VFILOS") > order.index("VFALOS")
+    styles = {(cmp.LAW_STYLES[n]["color"], str(cmp.LAW_STYLES[n]["ls"])) for n in cmp.LAW_ORDER}
+    assert len(styles) == len(cmp.LAW_ORDER)                  # no two laws look alike
+
+
+# ----------------------------------------------------------------------------------------
+# Fair baselines: TLOS on arcs only, the turn feed-forward, noise, the speed law
+
+CURVE = ul.load_scenario("curve")[0]
+
+
+def test_on_arcs_sets_the_tlos_threshold_from_the_path_and_leaves_other_laws():
+    law = cmp.on_arcs(ul.guidance.TLOS(delta_min=0.7), CURVE.path)
+    assert law.kappa_arc == pytest.approx(0.5 * CURVE.path.max_curvature, rel=1e-12)
+    assert law.delta_min == 0.7
+    los = ul.guidance.LOS()
+    assert cmp.on_arcs(los, CURVE.path) is los
+    assert cmp.on_arcs(ul.guidance.TLOS(), CURVE.path, fraction=None).kappa_arc == 0.0
+    with pytest.raises(ValueError, match="fraction"):
+        cmp.on_arcs(ul.guidance.TLOS(), CURVE.path, fraction=2.0)
+    # on a path of lines and fillets every fillet stays an arc
+    uturn = ul.load_scenario("uturn")[0].path
+    assert cmp.on_arcs(ul.guidance.TLOS(), uturn).kappa_arc < min(abs(uturn.arc_curvatures()))
+
+
+def test_tlos_on_the_sampled_curve_uses_delta_min_only_near_the_bends():
+    """With kappa_arc = 0 every chord of the sampled curve is an 'arc' and TLOS weaves with its
+    minimum lookahead along the whole curve; on the arcs only it tracks better."""
+    tlos = ul.guidance.TLOS(delta_min=0.7, delta_max=2.6, k_delta=0.013)
+    _, table = cmp.evaluate({"tlos": tlos}, {"curve": CURVE}, kappa_arc_fraction=None)
+    _, fair = cmp.evaluate({"tlos": tlos}, {"curve": CURVE})
+    assert fair["rms_ye"][0] < 0.8 * table["rms_ye"][0]
+    assert fair["effort_tau_r"][0] < 0.5 * table["effort_tau_r"][0]
+    kap = np.abs(CURVE.path.segments[:, ul.paths.KAPPA])
+    share = float(np.mean(kap > 0.5 * kap.max()))
+    assert 0.2 < share < 0.8                                   # the rule applies on part of it
+
+
+def test_configure_sets_autopilot_noise_and_speed():
+    sc = cmp.configure(LINE, turn_feedforward=True, noise_scale=2.0, speed=cmp.PAPER_SPEED_LAW)
+    assert sc.controller.turn_ff == 1.0 and cmp.configure(LINE, turn_feedforward=False).controller.turn_ff == 0.0
+    assert sc.noise.position_std == pytest.approx(0.6) and sc.noise.heading_std == pytest.approx(math.radians(2))
+    assert sc.speed.peak == pytest.approx(1.5) and sc.speed.variant == "paper"
+    assert cmp.configure(LINE, noise_scale=0.0).noise is None
+    assert cmp.configure(LINE) .controller is None          # nothing asked, nothing changed
+    with pytest.raises(ValueError, match="scale"):
+        cmp.noise_at(-1.0)
+
+
+def test_turn_feedforward_removes_most_of_the_los_lag_on_an_arc():
+    """The reason to repeat the comparison with it: LOS on the U-turn's arc runs outside by the
+    heading loop's lag; with U kappa fed forward to the yaw rate most of that is gone."""
+    sc = ul.load_scenario("uturn")[0].replace(current=None, initial=dict(y=0.0, s=0.0, u=1.5))
+    arc = {}
+    for ff in (False, True):
+        d = ul.simulate(cmp.configure(sc, turn_feedforward=ff), ul.guidance.LOS(delta=3.0)).run(0)
+        on = d[d["kappa"] != 0]
+        arc[ff] = float(np.mean(on["y_e"] * np.sign(on["kappa"])))
+    assert arc[False] < -0.3                                    # outside the arc
+    assert abs(arc[True]) < 0.5 * abs(arc[False])
+
+
+def test_sensitivity_table_and_winners_on_a_small_grid():
+    t = cmp.sensitivity(effort_weights=(0.0, 1.0), noise_scales=(0.0,), turn_feedforward=(False,),
+                        budget=4, judge=("uturn",))
+    assert len(t) == 2 * len(cmp.LAW_ORDER)
+    assert set(t.columns) >= {"turn_ff", "effort_weight", "noise_scale", "law", "J_train",
+                              "rms_train", "rms_paths", "J_paths"}
+    w0 = t[t["effort_weight"] == 0.0]
+    np.testing.assert_allclose(w0["J_train"], w0["rms_train"], rtol=1e-9)   # no effort term
+    w = cmp.winners(t)
+    assert len(w) == 2
+    for _, row in w.iterrows():
+        g = t[t["effort_weight"] == row["effort_weight"]]
+        assert row["winner"] == g.loc[g["J_train"].idxmin(), "law"]
+        assert row["margin"] >= 0
+
+
+# ----------------------------------------------------------------------------------------
+# The lake Monte Carlo with spread bands
+
+def test_spread_bands_are_percentiles_of_y_e_along_the_path_and_drawn_around_it():
+    sc = LAKE_SHORT.replace(duration=40.0, seed=np.arange(4))
+    res = ul.simulate(sc, ul.guidance.LOS(delta=3.0))
+    b = cmp.spread_bands(res, ds=2.0, percentiles=(0, 50, 100))
+    s, ye = res["s"].ravel(), res["y_e"].ravel()
+    ok = np.isfinite(s)
+    first = (s[ok] < 2.0)
+    assert b["s"].iloc[0] == 1.0 and b["n"].iloc[0] == first.sum()
+    assert b["ye_p0"].iloc[0] == ye[ok][first].min() and b["ye_p100"].iloc[0] == ye[ok][first].max()
+    assert (b["ye_p0"] <= b["ye_p50"]).all() and (b["ye_p50"] <= b["ye_p100"]).all()
+    # the plan-view points lie |y_e| from the path point, to starboard for y_e > 0
+    dist = np.hypot(b["x_p100"] - b["x0"], b["y_p100"] - b["y0"])
+    np.testing.assert_allclose(dist, np.abs(b["ye_p100"]), rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="ds"):
+        cmp.spread_bands(res, ds=0.0)
+
+
+def test_lake_study_keeps_metrics_and_bands_of_the_same_runs():
+    laws = {"los": ul.guidance.LOS(delta=3.0), "vfalos": ul.guidance.VFALOS()}
+    st = cmp.lake_study(laws, seeds=[0, 1, 2], scenario=LAKE_SHORT)
+    pd.testing.assert_frame_equal(st.metrics, cmp.monte_carlo(LAKE_SHORT, laws, [0, 1, 2]),
+                                  check_exact=False, rtol=1e-12)
+    assert set(st.bands) == {"los", "vfalos"} and list(st.summary["law"].unique()) == ["los", "vfalos"]
+    fig = cmp.lake_figure(st, laws=("los", "vfalos"))
+    assert len(fig.axes) == 2
+    patch = fig.axes[0].patches[0]
+    assert patch.get_xy().shape[0] == 2 * len(st.bands["los"]) + 1   # closed band polygon
+    rms = st.summary.set_index(["law", "metric"]).loc[("vfalos", "rms_ye"), "mean"]
+    assert f"{rms:.2f} m" in fig.axes[1].get_title()

@@ -319,4 +319,5 @@ def test_metric_scatter_plots_every_row_of_every_table():
     assert len(ax0.collections) == 2
     assert np.allclose(ax0.collections[1].get_offsets(), np.column_stack([t["p"], 2 * t["m"]]))
     assert ax1.get_yscale() == "log"
-    assert [x.get_text() for x in ax0.get_legend().get_texts()] == ["A", "B"]
+    assert ax0.get_legend() is None                        # the legend is the figure's, off the data
+    assert [x.get_text() for x in fig.legends[0].get_texts()] == ["A", "B"]

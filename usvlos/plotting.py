@@ -19,6 +19,7 @@ __all__ = [
     "DOUBLE",
     "style",
     "export",
+    "small_texts",
     "ned_axes",
     "plot_path",
     "plot_trajectory",
@@ -78,6 +79,33 @@ def export(fig, name, out="figures", formats=("pdf", "png")):
             fig.savefig(f, format=fmt, dpi=300, metadata=meta[fmt])
         files.append(str(f))
     return files
+
+
+def small_texts(fig, min_size=7.0):
+    """The visible, non-empty texts of ``fig`` set smaller than ``min_size`` points, as
+    ``[(text, size), ...]``: at the figure's own size (e.g. :data:`COLUMN` or :data:`DOUBLE`
+    wide, printed at 100 %) these would print below ``min_size``.
+
+    Titles, labels, tick labels, legends, annotations and colour-bar texts are all found.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> with style():
+    ...     fig, ax = plt.subplots(figsize=(COLUMN, 2.0))
+    ...     _ = ax.set_title("fine")
+    ...     _ = ax.text(0.5, 0.5, "tiny", fontsize=5)
+    >>> small_texts(fig)
+    [('tiny', 5.0)]
+    >>> plt.close(fig)
+    """
+    from matplotlib.text import Text
+    fig.canvas.draw()                       # tick labels exist once the figure is drawn
+    out = []
+    for t in fig.findobj(Text):
+        if t.get_visible() and t.get_text().strip() and t.get_fontsize() < min_size - 1e-9:
+            out.append((t.get_text(), float(t.get_fontsize())))
+    return out
 
 
 def _axes(ax):

@@ -2,33 +2,52 @@
 
 The paper compares VFALOS with TLOS and VFILOS at hand-picked gains. This module gives every
 law the *same* chance instead, and then judges the tuned laws on paths and disturbances they
-were not tuned on:
+were not tuned on. What stands in for what:
 
-:func:`tune`
+- the three comparison paths (``usvlos/data/scenarios``: uturn, lawnmower, curve) are
+  "paper-style": the paper shows them but gives no geometry;
+- VFILOS is a reconstruction (after Wang et al. 2023, see :class:`usvlos.guidance.VFILOS`);
+- the lake scenario is modelled (current, disturbance and noise levels chosen here), not
+  measured;
+- the Otter (Fossen's MSS model) stands in for the paper's boat;
+- the paper gives no parameter values: the laws' values come from the tuning search below,
+  the environment's from the scenario files.
+
+Experiments (each returns data; the figure functions only draw it):
+
+:func:`tune`, :func:`tune_all`, :func:`default_tuning`
     A random (Latin hypercube) search of a fixed budget over a law's parameter
     :class:`Space`, in rounds that zoom in on the best point so far; every round is ONE batch
     call of :func:`usvlos.simulate`. The same budget, rounds and :class:`Objective` for every
     law make the search fair.
 :func:`default_spaces`
-    Search spaces of the six laws that are comparable through the linearised equivalences of
-    EQUATIONS.md: ILOS is searched in its equivalent ALOS gain ``sigma / Delta^2`` and VFILOS
-    in ``sigma U / Delta^2``, over the same range as ALOS' and VFALOS' ``gamma``.
-:func:`evaluate`
+    Search spaces of the six laws, made comparable through the linearised equivalences of
+    the laws (``docs/theory.md``, the guidance laws): ILOS is searched in its equivalent ALOS
+    gain ``sigma / Delta^2`` and VFILOS in ``sigma U / Delta^2``, over the same range as ALOS'
+    and VFALOS' ``gamma``. TLOS applies Lenes' ``Delta = Delta_min`` on arcs only: where
+    ``|kappa|`` exceeds :data:`KAPPA_ARC_FRACTION` times the path's largest curvature
+    (:func:`on_arcs`).
+:func:`evaluate`, :func:`default_evaluation`
     Full logs and metrics of tuned laws on a set of scenarios (the paper's three paths).
-:func:`monte_carlo`, :func:`summarize`
+:func:`monte_carlo`, :func:`summarize`, :func:`lake_study`
     One batch per law over many seeds (each run its own realisation of current, disturbance
-    and noise), and the mean, spread and percentiles of each metric.
-:func:`robustness_envelope`
+    and noise), the mean, spread and percentiles of each metric, and the percentile bands of
+    the cross-track error along the path (:class:`MonteCarloStudy`).
+:func:`robustness_envelope`, :func:`default_envelopes`
     For each law and current direction, the largest current speed under which the vessel
     still follows the path: a direction x speed grid in one batch per law.
+:func:`sensitivity`
+    The whole tuning repeated over effort weights, sensor-noise levels, with and without the
+    autopilot's turn feed-forward (and any speed law): does the winner change?
 
 The figure functions (:func:`tuning_figure`, :func:`paths_figure`, :func:`cross_track_figure`,
-:func:`monte_carlo_figure`, :func:`envelope_figure`) take these results and return a
-matplotlib Figure drawn in the paper style (:func:`usvlos.plotting.style`).
+:func:`monte_carlo_figure`, :func:`lake_figure`, :func:`envelope_figure`) take these results
+and return a matplotlib Figure drawn in the paper style (:func:`usvlos.plotting.style`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -37,41 +56,74 @@ import pandas as pd
 from scipy.stats import qmc
 
 from usvlos import paths as _paths
-from usvlos.environment import Current
+from usvlos.control import design_autopilot
+from usvlos.environment import Current, SensorNoise
 from usvlos.guidance.laws import LAWS, GuidanceLaw, make_law
+from usvlos.guidance.speed import SpeedLaw
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
 
 __all__ = [
-    "LAW_ORDER", "PAPER_PATHS", "LAW_COLORS", "DEFAULT_BUDGET", "DEFAULT_SEED",
-    "DEFAULT_MC_SEEDS", "ENVELOPE_DIRECTIONS_DEG", "ENVELOPE_SPEEDS", "envelope_scenario",
-    "default_tuning",
+    "LAW_ORDER", "PAPER_PATHS", "LAW_COLORS", "LAW_STYLES", "DEFAULT_BUDGET", "DEFAULT_SEED",
+    "DEFAULT_MC_SEEDS", "ENVELOPE_DIRECTIONS_DEG", "ENVELOPE_SPEEDS", "KAPPA_ARC_FRACTION",
+    "NOMINAL_NOISE", "PAPER_SPEED_LAW", "envelope_scenario",
     "Space", "Objective", "TuneResult", "tune", "tune_all", "default_spaces",
-    "training_scenario", "evaluate",
-    "monte_carlo", "summarize", "robustness_envelope",
+    "training_scenario", "on_arcs", "laws_of", "noise_at", "autopilot",
+    "configure", "default_tuning", "evaluate", "default_evaluation",
+    "monte_carlo", "summarize", "MonteCarloStudy", "lake_study", "spread_bands",
+    "robustness_envelope", "default_envelopes", "sensitivity", "winners",
     "tuning_figure", "paths_figure", "cross_track_figure", "monte_carlo_figure",
-    "envelope_figure",
+    "lake_figure", "envelope_figure",
 ]
 
 #: the laws compared, baselines first
 LAW_ORDER = ("los", "ilos", "alos", "tlos", "vfilos", "vfalos")
-#: the paper's three comparison paths (usvlos/data/scenarios/*.toml)
+#: the paper's three comparison paths (usvlos/data/scenarios/*.toml), "paper-style": the
+#: paper gives no geometry
 PAPER_PATHS = ("uturn", "lawnmower", "curve")
 #: colours: the paper's three laws, baselines in blues
 LAW_COLORS = {"los": "#a6cee3", "ilos": "#6baed6", "alos": "#2171b5",
               "tlos": "#1b9e77", "vfilos": "#d95f02", "vfalos": "#7570b3"}
+#: line styles that tell the laws apart in print: the baselines dotted and dashed, VFILOS
+#: dashed and drawn on top of a wider solid VFALOS (the two often coincide)
+LAW_STYLES = {
+    "los": dict(color=LAW_COLORS["los"], ls=":", lw=1.2),
+    "ilos": dict(color=LAW_COLORS["ilos"], ls="-.", lw=0.9),
+    "alos": dict(color=LAW_COLORS["alos"], ls=(0, (5, 1.5)), lw=0.9),
+    "tlos": dict(color=LAW_COLORS["tlos"], ls="-", lw=0.9),
+    "vfalos": dict(color=LAW_COLORS["vfalos"], ls="-", lw=1.6),
+    "vfilos": dict(color=LAW_COLORS["vfilos"], ls=(0, (3, 2)), lw=0.9),
+}
+#: the order in which lines are drawn (VFILOS last, dashed over VFALOS)
+_DRAW_ORDER = ("los", "ilos", "alos", "tlos", "vfalos", "vfilos")
 _BASELINES = ("los", "ilos", "alos")
-#: the settings of notebook 04 (the figure functions use them when called without results)
+#: the settings of notebook 04 and of ``make figures``
 DEFAULT_BUDGET = 256
 DEFAULT_SEED = 0
 DEFAULT_MC_SEEDS = 100
 ENVELOPE_DIRECTIONS_DEG = tuple(range(0, 360, 15))
 ENVELOPE_SPEEDS = tuple(round(0.02 * i, 6) for i in range(71))      # 0 to 1.4 m/s
+#: TLOS uses Delta_min where |kappa| > KAPPA_ARC_FRACTION x the path's largest |kappa|
+KAPPA_ARC_FRACTION = 0.5
+#: nominal sensor noise: the lake scenario's GNSS (0.3 m per axis) and compass (1 deg)
+NOMINAL_NOISE = SensorNoise(position_std=0.3, heading_std=math.radians(1.0))
+#: the paper's speed law (eq. 19) with a peak of 1.5 m/s, the constant speed of the scenarios
+PAPER_SPEED_LAW = SpeedLaw(u_max=1.0, u_min=0.5, y_max=5.0, chi_max=math.pi / 2,
+                           variant="paper")
 _LABEL = {"los": "LOS", "ilos": "ILOS", "alos": "ALOS", "tlos": "TLOS", "vfilos": "VFILOS",
           "vfalos": "VFALOS"}
 
 
 def _label(name):
     return _LABEL.get(name, name.upper())
+
+
+def _style(name):
+    return dict(LAW_STYLES.get(name, dict(color="k", ls="-", lw=1.0)))
+
+
+def _ordered(names):
+    names = list(names)
+    return [n for n in _DRAW_ORDER if n in names] + [n for n in names if n not in _DRAW_ORDER]
 
 
 # ----------------------------------------------------------------------------------------
@@ -335,19 +387,19 @@ def tune_all(scenario, spaces, budget=256, seed=0, objective=None, rounds=2, shr
 
 
 def default_spaces(speed=1.5, delta=(0.5, 20.0), gain=(1e-3, 4.0), k=(0.05, 3.0),
-                   r_min=(0.0, 3.0), beta_max=math.radians(20.0)):
+                   r_min=(0.0, 3.0), beta_max=math.radians(20.0), kappa_arc=0.0):
     """Comparable search spaces of the six laws.
 
     Every law searches its lookahead ``Delta`` over ``delta`` (log). The integral and adaptive
     laws search one dimensionless gain ``c`` over ``gain`` (log): the equivalent ALOS gain
     relative to the critically damped one, ``g = c U / (4 Delta^2)`` (linearised damping ratio
-    ``zeta = 1 / sqrt(c)``, EQUATIONS.md section 3), mapped to each law's own parameter by the
+    ``zeta = 1 / sqrt(c)``, ``docs/theory.md``, the guidance laws), mapped to each law's own parameter by the
     linearised equivalences: ALOS and VFALOS ``gamma = g``, ILOS ``sigma = g Delta^2 = c U / 4``,
     VFILOS ``sigma = g Delta^2 / U = c / 4`` (``U`` = ``speed``). The vector-field laws add
     ``k`` (log) and ``r_min`` (linear; ``r_min = 0`` turns them into ALOS and the integral
     law). TLOS searches ``Delta_min`` over ``delta``, the ratio ``Delta_max / Delta_min`` over
     [1, 8] and ``k_Delta`` over [0.01, 10] 1/m^2 (log), with Lenes' ``Delta = Delta_min`` on
-    arcs.
+    arcs, i.e. where ``|kappa| > kappa_arc`` (1/m; :func:`on_arcs` sets it per path).
 
     Examples
     --------
@@ -374,7 +426,8 @@ def default_spaces(speed=1.5, delta=(0.5, 20.0), gain=(1e-3, 4.0), k=(0.05, 3.0)
         "alos": Space("alos", {"delta": d, "c": g}, fixed={"beta_max": beta_max},
                       to_params=lambda c: {"delta": c["delta"], "gamma": crit(c)}),
         "tlos": Space("tlos", {"delta_min": d, "ratio": (1.0, 8.0, "lin"),
-                               "k_delta": (0.01, 10.0, "log")}, fixed={"arc_min": True},
+                               "k_delta": (0.01, 10.0, "log")},
+                      fixed={"arc_min": True, "kappa_arc": float(kappa_arc)},
                       to_params=lambda c: {"delta_min": c["delta_min"],
                                            "delta_max": c["delta_min"] * c["ratio"],
                                            "k_delta": c["k_delta"]}),
@@ -387,6 +440,62 @@ def default_spaces(speed=1.5, delta=(0.5, 20.0), gain=(1e-3, 4.0), k=(0.05, 3.0)
                         to_params=lambda c: {"delta": c["delta"], "gamma": crit(c), "k": c["k"],
                                              "r_min": c["r_min"]}),
     }
+
+
+def on_arcs(law, path, fraction=KAPPA_ARC_FRACTION):
+    """``law`` with Lenes' ``Delta = Delta_min`` rule on the real arcs of ``path`` only.
+
+    A TLOS law gets ``kappa_arc = fraction * path.max_curvature``: on a path of lines and
+    fillets every fillet still counts as an arc, on a sampled curve only the stretches that
+    bend at least ``fraction`` times as tightly as its tightest bend. Other laws are returned
+    unchanged; ``fraction=None`` returns ``law`` unchanged.
+
+    Examples
+    --------
+    >>> import usvlos as ul
+    >>> sc, _ = ul.load_scenario("curve")
+    >>> law = on_arcs(ul.guidance.TLOS(), sc.path)
+    >>> print(f"{law.kappa_arc:.4f} 1/m = {law.kappa_arc / sc.path.max_curvature:.2f} x max")
+    0.0462 1/m = 0.50 x max
+    >>> los = ul.guidance.LOS()
+    >>> on_arcs(los, sc.path) is los
+    True
+    """
+    if fraction is None or "kappa_arc" not in {f.name for f in dataclasses.fields(law)}:
+        return law
+    if not (isinstance(fraction, (int, float)) and 0.0 <= fraction <= 1.0):
+        raise ValueError(f"fraction={fraction!r} must be a number in [0, 1]")
+    return dataclasses.replace(law, kappa_arc=float(fraction) * float(path.max_curvature))
+
+
+def laws_of(tuned):
+    """``{name: law}`` of a ``{name: TuneResult}``."""
+    return {name: tr.law for name, tr in tuned.items()}
+
+
+def noise_at(scale, nominal=NOMINAL_NOISE):
+    """Sensor noise ``scale`` times ``nominal`` (None for ``scale = 0``).
+
+    Examples
+    --------
+    >>> n = noise_at(2.0)
+    >>> print(f"{n.position_std:.1f} m, {np.rad2deg(n.heading_std):.1f} deg")
+    0.6 m, 2.0 deg
+    >>> noise_at(0.0) is None
+    True
+    """
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale >= 0):
+        raise ValueError(f"scale={scale!r} must be a finite number >= 0")
+    if scale == 0:
+        return None
+    return SensorNoise(position_std=scale * nominal.position_std,
+                       heading_std=scale * nominal.heading_std)
+
+
+def autopilot(vessel, turn_feedforward=False):
+    """The package's autopilot for ``vessel`` (:func:`usvlos.control.design_autopilot`),
+    with or without the turn feed-forward ``U kappa`` on the desired yaw rate."""
+    return design_autopilot(vessel, turn_feedforward=turn_feedforward)
 
 
 def training_scenario(base=None, current_speed=0.25, current_direction=math.radians(135.0),
@@ -436,18 +545,54 @@ def envelope_scenario(base=None):
     return base.replace(initial=dict(y=0.0, s=0.0, u=1.5), duration=400.0)
 
 
-def default_tuning(budget=DEFAULT_BUDGET, seed=DEFAULT_SEED):
+def configure(scenario, turn_feedforward=None, noise_scale=None, speed=None):
+    """``scenario`` with the autopilot (:func:`autopilot`), the sensor noise
+    (:func:`noise_at`) and the desired speed replaced where they are not None.
+
+    Examples
+    --------
+    >>> sc = configure(training_scenario(), turn_feedforward=True, noise_scale=1.0,
+    ...                speed=PAPER_SPEED_LAW)
+    >>> print(sc.controller.turn_ff, f"{sc.noise.position_std:.1f}", sc.speed.peak)
+    1.0 0.3 1.5
+    """
+    changes = {}
+    if turn_feedforward is not None:
+        changes["controller"] = autopilot(scenario.vessel, turn_feedforward=turn_feedforward)
+    if noise_scale is not None:
+        changes["noise"] = noise_at(noise_scale)
+    if speed is not None:
+        changes["speed"] = speed
+    return scenario.replace(**changes)
+
+
+def _design_speed(speed):
+    """The speed of the linearised equivalences: a constant speed, or a speed law's peak."""
+    return float(speed.peak) if isinstance(speed, SpeedLaw) else float(speed)
+
+
+def default_tuning(budget=DEFAULT_BUDGET, seed=DEFAULT_SEED, effort_weight=0.01,
+                   noise_scale=0.0, turn_feedforward=False, speed=None):
     """The tuning of notebook 04: :func:`tune_all` of :func:`default_spaces` on
-    :func:`training_scenario` with the default :class:`Objective`."""
-    train = training_scenario()
-    return tune_all(train, default_spaces(speed=train.speed), budget=budget, seed=seed,
-                    objective=Objective())
+    :func:`training_scenario` with :class:`Objective` (``effort_weight``).
+
+    ``noise_scale`` times :data:`NOMINAL_NOISE` is added to the training scenario (one
+    realisation, seed 0, the same for every law and point: common random numbers),
+    ``turn_feedforward`` chooses the autopilot, ``speed`` replaces the constant 1.5 m/s (e.g.
+    :data:`PAPER_SPEED_LAW`). TLOS gets ``kappa_arc`` from :func:`on_arcs` on the training
+    path (there every fillet is an arc)."""
+    train = configure(training_scenario(), turn_feedforward=turn_feedforward,
+                      noise_scale=noise_scale, speed=speed)
+    spaces = default_spaces(speed=_design_speed(train.speed),
+                            kappa_arc=KAPPA_ARC_FRACTION * train.path.max_curvature)
+    return tune_all(train, spaces, budget=budget, seed=seed,
+                    objective=Objective(effort_weight=effort_weight))
 
 
 # ----------------------------------------------------------------------------------------
 # Judgement
 
-def evaluate(laws, scenarios, t_start=20.0, eps=0.5):
+def evaluate(laws, scenarios, t_start=20.0, eps=0.5, kappa_arc_fraction=KAPPA_ARC_FRACTION):
     """Simulate each law on each scenario with full logs.
 
     Parameters
@@ -458,6 +603,8 @@ def evaluate(laws, scenarios, t_start=20.0, eps=0.5):
         ``{scenario name: Scenario}``, or names of scenario files.
     t_start, eps : float
         Window start and settling band of the metrics.
+    kappa_arc_fraction : float or None
+        TLOS' arc threshold per path (:func:`on_arcs`); None keeps the laws as given.
 
     Returns
     -------
@@ -474,7 +621,7 @@ def evaluate(laws, scenarios, t_start=20.0, eps=0.5):
     for sname, sc in scenarios.items():
         results[sname] = {}
         for lname, law in laws.items():
-            res = simulate(sc, law)
+            res = simulate(sc, on_arcs(law, sc.path, kappa_arc_fraction))
             results[sname][lname] = res
             m = res.metrics(t_start=t_start, eps=eps, parameters=False)
             m.insert(0, "law", lname)
@@ -483,7 +630,17 @@ def evaluate(laws, scenarios, t_start=20.0, eps=0.5):
     return results, pd.concat(rows, ignore_index=True)
 
 
-def monte_carlo(scenario, laws, seeds, t_start=20.0, eps=0.5):
+def default_evaluation(laws, names=PAPER_PATHS, turn_feedforward=None, noise_scale=None,
+                       speed=None):
+    """:func:`evaluate` of ``laws`` on the named scenario files, each :func:`configure` d."""
+    from usvlos.scenario_files import load_scenario
+    scenarios = {n: configure(load_scenario(n)[0], turn_feedforward=turn_feedforward,
+                              noise_scale=noise_scale, speed=speed) for n in names}
+    return evaluate(laws, scenarios, t_start=20.0, eps=0.5)
+
+
+def monte_carlo(scenario, laws, seeds, t_start=20.0, eps=0.5,
+                kappa_arc_fraction=KAPPA_ARC_FRACTION):
     """Each law over many seeds, one batch call per law.
 
     Parameters
@@ -495,6 +652,8 @@ def monte_carlo(scenario, laws, seeds, t_start=20.0, eps=0.5):
     seeds : array of int
     t_start, eps : float
         Window start and settling band of the metrics.
+    kappa_arc_fraction : float or None
+        TLOS' arc threshold (:func:`on_arcs`).
 
     Returns
     -------
@@ -511,18 +670,137 @@ def monte_carlo(scenario, laws, seeds, t_start=20.0, eps=0.5):
     >>> a.equals(b)
     True
     """
-    seeds = np.asarray(seeds, dtype=np.int64)
-    if seeds.ndim != 1 or seeds.size == 0:
+    return _monte_carlo(scenario, laws, seeds, t_start, eps, kappa_arc_fraction)[0]
+
+
+def _seeds(seeds):
+    seeds = np.asarray(seeds)
+    if seeds.ndim != 1 or seeds.size == 0 or not np.issubdtype(seeds.dtype, np.integer):
         raise ValueError(f"seeds={seeds!r} must be a non-empty 1-D array of integers")
+    return seeds.astype(np.int64)
+
+
+def _monte_carlo(scenario, laws, seeds, t_start, eps, kappa_arc_fraction, columns=METRIC_COLUMNS,
+                 keep=None):
+    """The metrics table and, with ``keep``, ``{law: keep(result)}`` of the same runs."""
+    seeds = _seeds(seeds)
     sc = scenario.replace(seed=seeds)
-    rows = []
+    rows, kept = [], {}
     for lname, law in laws.items():
-        res = simulate(sc, law, columns=METRIC_COLUMNS)
+        res = simulate(sc, on_arcs(law, sc.path, kappa_arc_fraction), columns=columns)
         m = res.metrics(t_start=t_start, eps=eps, parameters=False)
         m.insert(0, "seed", seeds)
         m.insert(0, "law", lname)
         rows.append(m)
-    return pd.concat(rows, ignore_index=True)
+        if keep is not None:
+            kept[lname] = keep(res)
+    return pd.concat(rows, ignore_index=True), kept
+
+
+def spread_bands(res, ds=1.0, percentiles=(5, 50, 95)):
+    """Percentiles of the cross-track error over the runs of a batch, per stretch of path.
+
+    The samples of every run are binned by their arc length ``s`` (bins of ``ds`` m); each
+    bin gives the percentiles of ``y_e`` over all samples in it, and the plan-view points
+    ``path(s) + y_e n`` (``n`` the starboard normal, ``y_e > 0`` to starboard) of each
+    percentile, so that a band can be drawn around the path.
+
+    Parameters
+    ----------
+    res : Result
+        With logged ``s``, ``y_e`` (and ``t``).
+    ds : float
+        Bin width, m of arc length.
+    percentiles : sequence of float
+
+    Returns
+    -------
+    DataFrame
+        One row per bin with samples: ``s`` (bin centre), ``n`` (samples), ``x0, y0`` (the
+        path point), and per percentile ``p`` the columns ``ye_p{p}``, ``x_p{p}``, ``y_p{p}``.
+
+    Examples
+    --------
+    >>> import usvlos as ul
+    >>> sc = ul.Scenario(ul.vessels.Otter(), ul.paths.Line((0, 0), (30, 0)), duration=25.0,
+    ...                  initial=dict(u=1.5, y=1.0), seed=np.arange(3))
+    >>> b = spread_bands(ul.simulate(sc, ul.guidance.LOS()), ds=10.0)
+    >>> b["s"].tolist()
+    [5.0, 15.0, 25.0]
+    >>> bool(np.allclose(b["y_p50"], b["ye_p50"]))      # a line to the north: y = y_e
+    True
+    """
+    if not (isinstance(ds, (int, float)) and ds > 0 and math.isfinite(ds)):
+        raise ValueError(f"ds={ds!r} must be a positive number of metres")
+    path = res.scenario.path
+    s, ye = res["s"].ravel(), res["y_e"].ravel()
+    ok = np.isfinite(s) & np.isfinite(ye)
+    s, ye = s[ok], ye[ok]
+    nbin = max(int(math.ceil(path.length / ds)), 1)
+    k = np.clip(np.floor(s / ds).astype(np.int64), 0, nbin - 1)
+    order = np.argsort(k, kind="stable")
+    k, ye = k[order], ye[order]
+    bins, start, count = np.unique(k, return_index=True, return_counts=True)
+    centre = np.minimum((bins + 0.5) * ds, path.length)
+    pt = path.point_at(centre)
+    out = {"s": centre, "n": count, "x0": pt.x, "y0": pt.y}
+    q = np.array([np.percentile(ye[i:i + c], percentiles) for i, c in zip(start, count)])
+    for j, pc in enumerate(percentiles):
+        out[f"ye_p{pc:g}"] = q[:, j]
+        out[f"x_p{pc:g}"] = pt.x - q[:, j] * np.sin(pt.gamma)
+        out[f"y_p{pc:g}"] = pt.y + q[:, j] * np.cos(pt.gamma)
+    return pd.DataFrame(out)
+
+
+@dataclass(eq=False)
+class MonteCarloStudy:
+    """The outcome of :func:`lake_study`.
+
+    Attributes
+    ----------
+    metrics : DataFrame
+        One row per (law, seed), as from :func:`monte_carlo`.
+    summary : DataFrame
+        :func:`summarize` of ``metrics``.
+    bands : dict
+        ``{law: DataFrame}`` of :func:`spread_bands` of the same runs.
+    scenario : Scenario
+    """
+
+    metrics: pd.DataFrame
+    summary: pd.DataFrame
+    bands: dict
+    scenario: Scenario
+
+
+def lake_study(laws, seeds=None, scenario=None, t_start=20.0, eps=0.5, ds=1.0,
+               percentiles=(5, 50, 95), kappa_arc_fraction=KAPPA_ARC_FRACTION):
+    """The lake Monte Carlo: the metrics of every law over ``seeds`` (default
+    ``range(DEFAULT_MC_SEEDS)``) and the spread bands of the same runs.
+
+    Parameters
+    ----------
+    laws : dict
+        ``{law name: GuidanceLaw}``.
+    seeds : array of int, optional
+    scenario : Scenario, optional
+        Default: ``load_scenario("lake")`` (modelled, not measured).
+    t_start, eps : metric options; ds, percentiles : :func:`spread_bands` options.
+
+    Returns
+    -------
+    MonteCarloStudy
+    """
+    if scenario is None:
+        from usvlos.scenario_files import load_scenario
+        scenario, _ = load_scenario("lake")
+    seeds = np.arange(DEFAULT_MC_SEEDS) if seeds is None else seeds
+    metrics, bands = _monte_carlo(
+        scenario, laws, seeds, t_start, eps, kappa_arc_fraction,
+        columns=tuple(dict.fromkeys(METRIC_COLUMNS + ("x", "y"))),
+        keep=lambda res: spread_bands(res, ds=ds, percentiles=percentiles))
+    return MonteCarloStudy(metrics=metrics, summary=summarize(metrics), bands=bands,
+                           scenario=scenario)
 
 
 def summarize(mc, metrics=("rms_ye", "max_abs_ye", "overshoot", "effort_tau_r"),
@@ -544,7 +822,8 @@ def summarize(mc, metrics=("rms_ye", "max_abs_ye", "overshoot", "effort_tau_r"),
     return pd.DataFrame(rows)
 
 
-def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_start=30.0):
+def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_start=30.0,
+                        kappa_arc_fraction=KAPPA_ARC_FRACTION):
     """The largest current speed, per current direction, under which ``law`` follows the path.
 
     One batch call: every direction times every speed of the grid. A run *follows* the path
@@ -565,6 +844,8 @@ def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_star
         Increasing current speeds, m/s; the first is usually 0.
     threshold, t_start : float
         Band of |y_e|, m, and start of the window, s.
+    kappa_arc_fraction : float or None
+        TLOS' arc threshold (:func:`on_arcs`).
 
     Returns
     -------
@@ -595,7 +876,7 @@ def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_star
         raise ValueError(f"directions={directions!r} must be a 1-D array")
     D, S = np.meshgrid(directions, speeds, indexing="ij")
     sc = scenario.replace(current=Current(speed=S.ravel(), direction=D.ravel()))
-    res = _run(sc, law, columns=("t", "s", "y_e", "kappa"))
+    res = _run(sc, on_arcs(law, sc.path, kappa_arc_fraction), columns=("t", "s", "y_e", "kappa"))
     t = res["t"]
     late = np.where((t >= t_start - 1e-9) & np.isfinite(res["y_e"]), np.abs(res["y_e"]), -1.0)
     iw = np.argmax(late, axis=1)
@@ -616,85 +897,157 @@ def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_star
     return env, grid
 
 
+def default_envelopes(laws, scenario=None, directions_deg=ENVELOPE_DIRECTIONS_DEG,
+                      speeds=ENVELOPE_SPEEDS, threshold=1.0, t_start=30.0):
+    """:func:`robustness_envelope` of every law on :func:`envelope_scenario` over the default
+    grid: ``(envelopes, grids)``, each ``{law name: DataFrame}``."""
+    scenario = envelope_scenario() if scenario is None else scenario
+    dirs = np.deg2rad(np.asarray(directions_deg, dtype=float))
+    envelopes, grids = {}, {}
+    for name, law in laws.items():
+        envelopes[name], grids[name] = robustness_envelope(scenario, law, dirs, speeds,
+                                                           threshold=threshold, t_start=t_start)
+    return envelopes, grids
+
+
+def sensitivity(effort_weights=(0.001, 0.01, 0.1), noise_scales=(0.0, 1.0, 2.0),
+                turn_feedforward=(False, True), speed=None, budget=DEFAULT_BUDGET,
+                seed=DEFAULT_SEED, judge=PAPER_PATHS, judge_seeds=(0, 1, 2, 3)):
+    """The whole tuning over effort weights x noise levels x autopilots: does the winner change?
+
+    For every combination the six laws are tuned by :func:`default_tuning` (same budget and
+    seed), then judged on the scenario files ``judge`` with the same autopilot, noise and
+    speed, over ``judge_seeds`` noise realisations (one run without noise).
+
+    Returns
+    -------
+    DataFrame
+        One row per (``turn_ff``, ``effort_weight``, ``noise_scale``, ``law``): ``J_train``
+        (the tuned objective), ``rms_train`` (its RMS part), ``rms_paths`` (RMS y_e from
+        20 s on, mean over the judged paths and seeds) and ``J_paths`` (the objective of the
+        same weight, mean over the judged paths and seeds), and the tuned ``params``.
+    """
+    from usvlos.scenario_files import load_scenario
+    rows = []
+    for ff in turn_feedforward:
+        for w in effort_weights:
+            for ns in noise_scales:
+                tuned = default_tuning(budget=budget, seed=seed, effort_weight=w,
+                                       noise_scale=ns, turn_feedforward=ff, speed=speed)
+                obj = Objective(effort_weight=w)
+                seeds = _seeds(judge_seeds) if ns > 0 else np.array([0])
+                judged = {n: [] for n in tuned}
+                for pname in judge:
+                    sc = configure(load_scenario(pname)[0], turn_feedforward=ff,
+                                   noise_scale=ns, speed=speed).replace(seed=seeds)
+                    for n, tr in tuned.items():
+                        res = _run(sc, on_arcs(tr.law, sc.path), columns=METRIC_COLUMNS)
+                        m = res.metrics(t_start=obj.t_start, parameters=False)
+                        judged[n].append((m["rms_ye"].to_numpy(), obj(res)))
+                train = configure(training_scenario(), turn_feedforward=ff, noise_scale=ns,
+                                  speed=speed)
+                for n, tr in tuned.items():
+                    r = simulate(train, tr.law, columns=METRIC_COLUMNS).metrics(
+                        t_start=obj.t_start, parameters=False)["rms_ye"][0]
+                    rows.append(dict(
+                        turn_ff=bool(ff), effort_weight=float(w), noise_scale=float(ns),
+                        law=n, J_train=tr.J, rms_train=float(r),
+                        rms_paths=float(np.mean([x[0] for x in judged[n]])),
+                        J_paths=float(np.mean([x[1] for x in judged[n]])),
+                        params=dict(tr.params)))
+    return pd.DataFrame(rows)
+
+
+def winners(table, by="J_train"):
+    """The best law (smallest ``by``) of every configuration of a :func:`sensitivity` table,
+    with the runner-up and the margin ``(second - best) / best``."""
+    out = []
+    keys = ["turn_ff", "effort_weight", "noise_scale"]
+    for cfg, g in table.groupby(keys, sort=False):
+        g = g.sort_values(by, kind="stable")
+        best, second = g.iloc[0], g.iloc[1]
+        out.append(dict(zip(keys, cfg), winner=best["law"], runner_up=second["law"],
+                        best=best[by], margin=(second[by] - best[by]) / best[by]))
+    return pd.DataFrame(out)
+
+
 # ----------------------------------------------------------------------------------------
-# Figures
+# Figures: they draw results, they never compute them
 
 def _plt():
     import matplotlib.pyplot as plt
     return plt
 
 
-def _default_laws():
-    return {name: tr.law for name, tr in default_tuning().items()}
+def _legend_above(fig, handles, labels, ncol):
+    """One legend for the whole figure, above the axes (off the data)."""
+    return fig.legend(handles, labels, loc="outside upper center", ncol=ncol)
 
 
-def _default_envelopes():
-    laws = _default_laws()
-    sc = envelope_scenario()
-    dirs = np.deg2rad(ENVELOPE_DIRECTIONS_DEG)
-    return {name: robustness_envelope(sc, law, dirs, ENVELOPE_SPEEDS)[0]
-            for name, law in laws.items()}
+def _law_legend(fig, ax, ncol=None):
+    """The laws of ``ax`` in :data:`LAW_ORDER` (then any others), above the axes."""
+    h, lab = ax.get_legend_handles_labels()
+    rank = {_label(n): i for i, n in enumerate(LAW_ORDER)}
+    order = sorted(range(len(lab)), key=lambda i: (rank.get(lab[i], len(rank)), i))
+    return _legend_above(fig, [h[i] for i in order], [lab[i] for i in order],
+                         ncol=len(order) if ncol is None else ncol)
 
 
-def tuning_figure(tuned=None, ylim=(0.4, 1.0)):
+def tuning_figure(tuned, ylim=(0.3, 1.0)):
     """Best objective so far against the number of evaluations, one line per law.
 
     Parameters
     ----------
-    tuned : dict, optional
-        ``{law name: TuneResult}``; default: :func:`default_tuning`.
+    tuned : dict
+        ``{law name: TuneResult}`` (e.g. :func:`default_tuning`).
     ylim : (float, float)
         Range of J shown (the first evaluations lie far above).
     """
     from usvlos.plotting import COLUMN, style
     plt = _plt()
-    tuned = default_tuning() if tuned is None else tuned
     with style():
-        fig, ax = plt.subplots(figsize=(COLUMN, 2.4))
-        for name, tr in tuned.items():
-            J = tr.table["J"].to_numpy()
+        fig, ax = plt.subplots(figsize=(COLUMN, 2.6), layout="constrained")
+        for name in _ordered(tuned):
+            J = tuned[name].table["J"].to_numpy()
             best = np.minimum.accumulate(np.where(np.isfinite(J), J, np.inf))
-            ax.plot(np.arange(1, J.size + 1), best, color=LAW_COLORS.get(name),
-                    label=_label(name), ls="--" if name in _BASELINES else "-")
+            ax.plot(np.arange(1, J.size + 1), best, label=_label(name), **_style(name))
         nb = max(tr.budget for tr in tuned.values())
         r1 = max(int((tr.table["round"] == 1).sum()) for tr in tuned.values())
         ax.axvline(r1, color="0.5", lw=0.8, ls=":")
-        ax.text(r1 + 3, ylim[0] + 0.55 * (ylim[1] - ylim[0]), "zoomed round", va="center",
+        ax.text(r1 + 3, ylim[0] + 0.85 * (ylim[1] - ylim[0]), "zoomed round", va="center",
                 fontsize=7)
         ax.set_xlim(1, nb)
         ax.set_ylim(*ylim)
         ax.set_xlabel("evaluations")
         ax.set_ylabel("best $J$ so far [m]")
-        ax.legend(ncol=3, loc="upper right")
+        _law_legend(fig, ax, ncol=3)
     return fig
 
 
-def paths_figure(results=None, table=None, laws=("tlos", "vfilos", "vfalos"), metric="rms_ye"):
+def paths_figure(results, table=None, laws=("tlos", "vfilos", "vfalos"), metric="rms_ye"):
     """The paper's figure: tuned laws (columns) on the paths (rows), trajectory and path.
 
     Parameters
     ----------
-    results : dict, optional
-        ``{path name: {law name: Result}}`` (from :func:`evaluate`); default: the laws of
-        :func:`default_tuning` on :data:`PAPER_PATHS`.
+    results : dict
+        ``{path name: {law name: Result}}`` (from :func:`evaluate`).
     table : DataFrame, optional
         The metrics of :func:`evaluate`; ``metric`` is shown in each title.
     """
     from usvlos import plotting
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if results is None:
-        results, table = evaluate(_default_laws(), PAPER_PATHS)
     names = list(results)
     with style():
         fig, axes = plt.subplots(len(names), len(laws), figsize=(DOUBLE, 2.3 * len(names)),
-                                 squeeze=False)
+                                 squeeze=False, layout="constrained")
         for i, pname in enumerate(names):
             for j, law in enumerate(laws):
                 ax = axes[i, j]
                 res = results[pname][law]
-                plotting.plot_trajectory(res, ax=ax, color=LAW_COLORS.get(law), lw=1.0,
-                                         label=_label(law))
+                st = _style(law)
+                st.update(ls="-", lw=1.0)
+                plotting.plot_trajectory(res, ax=ax, label=_label(law), **st)
                 title = f"{_label(law)}, {pname}"
                 if table is not None:
                     v = table.loc[(table["path"] == pname) & (table["law"] == law), metric]
@@ -703,33 +1056,31 @@ def paths_figure(results=None, table=None, laws=("tlos", "vfilos", "vfalos"), me
     return fig
 
 
-def cross_track_figure(results=None, laws=LAW_ORDER, ylim=(-2.0, 2.0)):
+def cross_track_figure(results, laws=LAW_ORDER, ylim=(-2.0, 2.0)):
     """Cross-track error against time of every law, one panel per path (the approach from
-    5 m is clipped by ``ylim``); baselines dashed."""
+    5 m is clipped by ``ylim``); one legend above the panels, a line style per law
+    (:data:`LAW_STYLES`: VFILOS dashed over a wider solid VFALOS)."""
     from usvlos import plotting
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if results is None:
-        results, _ = evaluate(_default_laws(), PAPER_PATHS)
     names = list(results)
     with style():
-        fig, axes = plt.subplots(len(names), 1, figsize=(DOUBLE, 1.6 * len(names)),
-                                 squeeze=False)
+        fig, axes = plt.subplots(len(names), 1, figsize=(DOUBLE, 1.7 * len(names) + 0.3),
+                                 squeeze=False, layout="constrained", sharex=False)
         for ax, pname in zip(axes[:, 0], names):
-            for law in laws:
+            for law in _ordered(laws):
                 if law in results[pname]:
                     plotting.plot_cross_track(results[pname][law], ax=ax, labels=[_label(law)],
-                                              color=LAW_COLORS.get(law), lw=0.9,
-                                              ls="--" if law in _BASELINES else "-")
+                                              **_style(law))
             ax.set_ylabel("$y_e$ [m]")
             ax.set_title(pname)
             if ylim is not None:
                 ax.set_ylim(*ylim)
-        axes[0, 0].legend(ncol=6, loc="upper right")
+        _law_legend(fig, axes[0, 0])
     return fig
 
 
-def monte_carlo_figure(mc=None, metrics=("rms_ye", "max_abs_ye", "effort_tau_r"),
+def monte_carlo_figure(mc, metrics=("rms_ye", "max_abs_ye", "effort_tau_r"),
                        labels=("RMS $y_e$ [m]", r"max $|y_e|$ [m]",
                                r"$\int|\tau_r|\,dt$ [N m s]")):
     """Box plots of Monte Carlo metrics per law (box: quartiles, whiskers: 5th and 95th
@@ -737,19 +1088,15 @@ def monte_carlo_figure(mc=None, metrics=("rms_ye", "max_abs_ye", "effort_tau_r")
 
     Parameters
     ----------
-    mc : DataFrame, optional
-        From :func:`monte_carlo`; default: the lake scenario over :data:`DEFAULT_MC_SEEDS`
-        seeds with the laws of :func:`default_tuning`.
+    mc : DataFrame
+        From :func:`monte_carlo` (or ``MonteCarloStudy.metrics``).
     """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if mc is None:
-        from usvlos.scenario_files import load_scenario
-        lake, _ = load_scenario("lake")
-        mc = monte_carlo(lake, _default_laws(), np.arange(DEFAULT_MC_SEEDS))
     laws = list(dict.fromkeys(mc["law"]))
     with style():
-        fig, axes = plt.subplots(1, len(metrics), figsize=(DOUBLE, 2.4), squeeze=False)
+        fig, axes = plt.subplots(1, len(metrics), figsize=(DOUBLE, 2.4), squeeze=False,
+                                 layout="constrained")
         for ax, metric, lab in zip(axes[0], metrics, labels):
             data = [mc.loc[mc["law"] == law, metric].to_numpy(dtype=float) for law in laws]
             bp = ax.boxplot(data, whis=(5, 95), showfliers=True, patch_artist=True,
@@ -761,33 +1108,88 @@ def monte_carlo_figure(mc=None, metrics=("rms_ye", "max_abs_ye", "effort_tau_r")
     return fig
 
 
-def envelope_figure(envelopes=None, rmax=1.5):
-    """Polar plot of the robustness envelopes: the largest current speed (radius, m/s) per
-    direction the current flows towards (NED: north up, clockwise); baselines dashed.
+def lake_figure(study, laws=("tlos", "vfilos", "vfalos"), percentiles=(5, 95), median=50):
+    """The lake plan view, as the paper's lake figure: one panel per law, the path, the
+    median cross-track error along it (line) and the band of the ``percentiles`` of the
+    Monte Carlo runs (shaded), east right and north up.
 
     Parameters
     ----------
-    envelopes : dict, optional
+    study : MonteCarloStudy
+        From :func:`lake_study` (its ``bands`` must hold the percentiles asked for).
+    laws : sequence of str
+    percentiles : (float, float)
+        The band.
+    median : float
+        The percentile drawn as a line.
+    """
+    from matplotlib.patches import Polygon
+
+    from usvlos import plotting
+    from usvlos.plotting import DOUBLE, style
+    plt = _plt()
+    lo, hi = (f"{p:g}" for p in percentiles)
+    md = f"{median:g}"
+    n_seeds = int(study.metrics["seed"].nunique())
+    S = study.summary.set_index(["law", "metric"])
+    with style():
+        fig, axes = plt.subplots(1, len(laws), figsize=(DOUBLE, 3.5), squeeze=False,
+                                 layout="constrained", sharey=True)
+        for ax, law in zip(axes[0], laws):
+            b = study.bands[law]
+            color = LAW_COLORS.get(law, "k")
+            plotting.plot_path(study.scenario.path, ax=ax, color="k", linewidth=0.6, linestyle="--",
+                               label="path")
+            ring = np.concatenate([np.column_stack([b[f"y_p{lo}"], b[f"x_p{lo}"]]),
+                                   np.column_stack([b[f"y_p{hi}"], b[f"x_p{hi}"]])[::-1]])
+            ax.add_patch(Polygon(ring, closed=True, facecolor=color, alpha=0.35, lw=0,
+                                 label=f"{lo}-{hi} % of {n_seeds} runs"))
+            ax.plot(b[f"y_p{md}"], b[f"x_p{md}"], color=color, lw=0.9, label="median")
+            rms = S.loc[(law, "rms_ye")]
+            ax.set_title(f"{_label(law)}: RMS $y_e$ {rms['mean']:.2f} m "
+                         f"({rms['p5']:.2f}-{rms['p95']:.2f})")
+            plotting.ned_axes(ax)
+            if ax is not axes[0, 0]:
+                ax.set_ylabel("")
+        h, lab = axes[0, 0].get_legend_handles_labels()
+        _legend_above(fig, h, lab, ncol=3)
+    return fig
+
+
+def envelope_figure(envelopes, rmax=1.5):
+    """Polar plot of the robustness envelopes: the largest current speed (radius, m/s) per
+    direction the current flows *towards* (angle: NED, 0 deg = north at the top, 90 deg =
+    east, clockwise), one line style per law.
+
+    Parameters
+    ----------
+    envelopes : dict
         ``{law name: DataFrame}`` with ``direction_deg`` and ``v_max`` (from
-        :func:`robustness_envelope`); default: the laws of :func:`default_tuning` on
-        :func:`envelope_scenario` over the default grid.
+        :func:`robustness_envelope`).
     """
     from usvlos.plotting import COLUMN, style
     plt = _plt()
-    envelopes = _default_envelopes() if envelopes is None else envelopes
     with style():
-        fig = plt.figure(figsize=(COLUMN, 3.6))
+        fig = plt.figure(figsize=(COLUMN, 4.0), layout="constrained")
         ax = fig.add_subplot(projection="polar")
         ax.set_theta_zero_location("N")
         ax.set_theta_direction(-1)
-        for name, env in envelopes.items():
+        for name in _ordered(envelopes):
+            env = envelopes[name]
             th = np.deg2rad(env["direction_deg"].to_numpy())
             v = np.nan_to_num(env["v_max"].to_numpy(), nan=0.0)
-            ax.plot(np.append(th, th[0]), np.append(v, v[0]), color=LAW_COLORS.get(name),
-                    label=_label(name), lw=1.0, ls="--" if name in _BASELINES else "-")
+            ax.plot(np.append(th, th[0]), np.append(v, v[0]), label=_label(name),
+                    **_style(name))
         ax.set_rlim(0.0, rmax)
-        ax.set_rticks([0.5, 1.0, 1.5])
-        ax.set_yticklabels(["0.5", "1.0", "1.5 m/s"])
+        ax.set_rticks([0.5, 1.0])
+        ax.set_yticklabels(["0.5", "1.0 m/s"])
         ax.set_rlabel_position(112.5)
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3)
+        ax.set_xticks(np.deg2rad(np.arange(0, 360, 45)),
+                      ["N 0°", "45°", "E 90°", "135°", "S 180°", "225°", "W 270°", "315°"])
+        ax.set_title("current direction (towards, clockwise from north)\n"
+                     "radius: largest current speed still followed", fontsize=7)
+        h, lab = ax.get_legend_handles_labels()
+        order = [lab.index(_label(n)) for n in LAW_ORDER if _label(n) in lab]
+        ax.legend([h[i] for i in order], [lab[i] for i in order], loc="upper center",
+                  bbox_to_anchor=(0.5, -0.1), ncol=3)
     return fig

@@ -1,7 +1,11 @@
-"""Paper figures: one function per figure, shared by the notebooks and ``make figures``.
+"""Paper figures: the registry of ``make figures``, shared with the notebooks.
 
-Every figure is drawn with the paper style (:func:`usvlos.plotting.style`) and exported by
-:func:`usvlos.plotting.export` as vector PDF and 300 dpi PNG, byte-reproducibly.
+Each figure is a function that *draws* data; each experiment is a function that *computes*
+it. :data:`EXPERIMENTS` names the experiments (with the experiments they build on) and
+:data:`REGISTRY` names the figures (with the experiments they draw). :func:`export_all`
+computes every experiment the requested figures need exactly once, hands it to every figure
+that needs it, and exports each figure with :func:`usvlos.plotting.export` as vector PDF and
+300 dpi PNG, byte-reproducibly. The notebooks call the same experiment and figure functions.
 
 Command line: ``python -m usvlos.paper.figures --out figures [NAME ...]``.
 """
@@ -14,90 +18,142 @@ import sys
 import matplotlib
 import numpy as np
 
-import usvlos as ul
 from usvlos import plotting
+from usvlos.guidance.kernels import vf_offset
+from usvlos.maneuvers import turning_circle as _turning_circle
+from usvlos.paper import comparison as cmp
+from usvlos.paper import sweep_figures as sf
 from usvlos.plotting import COLUMN, export, style
+from usvlos.vessels import Otter
 
-__all__ = ["turning_circle", "vector_field_offset", "FIGURES", "figure_functions", "export_all",
-           "main"]
+__all__ = ["turning_circles", "turning_circle", "vector_field_offset", "EXPERIMENTS",
+           "REGISTRY", "FIGURES", "compute", "export_all", "main"]
 
 
-def turning_circle():
-    """The Otter's turning circle at (n1, n2) = (100, 60) rad/s and its mirror image."""
+# ----------------------------------------------------------------------------------------
+# The two figures of this module: an experiment and a drawing each
+
+def turning_circles(n_pairs=((100.0, 60.0), (60.0, 100.0)), duration=120.0):
+    """The Otter's turning circles at the propeller speed pairs ``n_pairs`` (rad/s):
+    ``[(n, TurningCircle), ...]`` of :func:`usvlos.maneuvers.turning_circle`."""
+    otter = Otter()
+    return [(n, _turning_circle(otter, n=n, duration=duration)) for n in n_pairs]
+
+
+def turning_circle(circles):
+    """The turning circles of :func:`turning_circles` in plan view, one colour each."""
     import matplotlib.pyplot as plt
-    otter = ul.vessels.Otter()
     with style():
-        fig, ax = plt.subplots(figsize=(COLUMN, 3.0))
-        for n, c in (((100.0, 60.0), "C0"), ((60.0, 100.0), "C1")):
-            m = ul.maneuvers.turning_circle(otter, n=n, duration=120.0)
-            plotting.plot_trajectory(m.df, ax=ax, color=c,
+        fig, ax = plt.subplots(figsize=(COLUMN, 3.0), layout="constrained")
+        for (n, m), c, ls in zip(circles, ("C0", "C1", "C2", "C3"), ("-", "--", ":", "-.")):
+            plotting.plot_trajectory(m.df, ax=ax, color=c, ls=ls,
                                      label=f"n = {n[0]:.0f}, {n[1]:.0f} rad/s: R = "
                                            f"{m.turning_radius:.2f} m ({m.direction})")
-        ax.legend(loc="lower center")
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside upper center", ncol=1)
         ax.set_title("Otter turning circles (MSS: R = 6.85 m at 1.86 m/s)")
     return fig
 
 
-def vector_field_offset():
-    """The VFALOS inward offset delta(r) = r - r_v for several k (r_min = 1 m)."""
+def vector_field_offset(ks=(0.1, 0.3, 1.0, 3.0), r_min=1.0, r=None):
+    """The VFALOS inward offset ``delta(1/r) = (2/pi) r_min atan(1/(k r))`` against the path
+    radius, one line per ``k`` (a formula drawn, no experiment)."""
     import matplotlib.pyplot as plt
-    r = np.geomspace(0.5, 100.0, 400)
+    r = np.geomspace(0.5, 100.0, 400) if r is None else np.asarray(r, dtype=float)
     with style():
-        fig, ax = plt.subplots(figsize=(COLUMN, 2.4))
-        for k in (0.1, 0.3, 1.0, 3.0):
-            ax.semilogx(r, ul.guidance.vf_offset(1.0 / r, k, 1.0), label=f"k = {k:g}")
-        pts = np.array([1.5, 3, 5, 10, 20, 50])
-        ax.semilogx(pts, [0.73, 0.53, 0.37, 0.21, 0.105, 0.04], "k.", label="sheet, k = 0.3")
+        fig, ax = plt.subplots(figsize=(COLUMN, 2.4), layout="constrained")
+        for k, ls in zip(ks, ("-", "--", "-.", ":")):
+            ax.semilogx(r, vf_offset(1.0 / r, k, r_min), ls=ls, label=f"k = {k:g} 1/m")
         ax.set_xlabel("path radius r [m]")
         ax.set_ylabel(r"$\delta = r - r_v$ [m]")
-        ax.legend()
+        ax.set_title(f"vector-field offset, $r_{{min}}$ = {r_min:g} m")
+        ax.legend(loc="upper right")
     return fig
 
 
-def figure_functions():
-    """Every paper figure: ``{name: function returning a Figure}`` (functions of the
-    analysis modules are imported here, lazily, so that ``usvlos.figures`` stays light)."""
-    from usvlos.paper import comparison, sweep_figures
-    return {
-        "turning_circle": turning_circle,
-        "vector_field_offset": vector_field_offset,
-        "law_comparison_tuning": comparison.tuning_figure,
-        "law_comparison_paths": comparison.paths_figure,
-        "law_comparison_cross_track": comparison.cross_track_figure,
-        "lake_monte_carlo": comparison.monte_carlo_figure,
-        "robustness_envelope": comparison.envelope_figure,
-        "sweep_kr_maps": sweep_figures.kr_maps,
-        "sweep_delta_gamma_maps": sweep_figures.delta_gamma_maps,
-        "sweep_4d_lines": sweep_figures.sweep_4d_lines,
-        "sweep_bias_collapse": sweep_figures.bias_collapse,
-    }
+# ----------------------------------------------------------------------------------------
+# The registry
 
+def _tuned_laws(tuning):
+    return cmp.laws_of(tuning)
+
+
+#: ``{experiment: (function, (experiments it takes as arguments, in order))}``
+EXPERIMENTS = {
+    "turning_circles": (turning_circles, ()),
+    "tuning": (cmp.default_tuning, ()),
+    "paths": (lambda tuning: cmp.default_evaluation(_tuned_laws(tuning)), ("tuning",)),
+    "lake": (lambda tuning: cmp.lake_study(_tuned_laws(tuning)), ("tuning",)),
+    "envelopes": (lambda tuning: cmp.default_envelopes(_tuned_laws(tuning))[0], ("tuning",)),
+    "kr_tables": (sf.kr_tables, ()),
+    "dg_tables": (sf.delta_gamma_tables, ()),
+    "sweep_4d": (sf.sweep_4d_table, ()),
+    "heading_lag": (lambda: sf.heading_lag_deg(Otter(), 10.0, 1.5), ()),
+}
+
+#: ``{figure: (function, (experiments it draws, in order))}``
+REGISTRY = {
+    "turning_circle": (turning_circle, ("turning_circles",)),
+    "vector_field_offset": (vector_field_offset, ()),
+    "law_comparison_tuning": (cmp.tuning_figure, ("tuning",)),
+    "law_comparison_paths": (lambda paths: cmp.paths_figure(*paths), ("paths",)),
+    "law_comparison_cross_track": (lambda paths: cmp.cross_track_figure(paths[0]), ("paths",)),
+    "lake_monte_carlo": (lambda lake: cmp.monte_carlo_figure(lake.metrics), ("lake",)),
+    "lake_plan_view": (cmp.lake_figure, ("lake",)),
+    "robustness_envelope": (cmp.envelope_figure, ("envelopes",)),
+    "sweep_kr_maps": (sf.kr_maps, ("kr_tables",)),
+    "sweep_delta_gamma_maps": (sf.delta_gamma_maps, ("dg_tables",)),
+    "sweep_4d_lines": (sf.sweep_4d_lines, ("sweep_4d",)),
+    "sweep_bias_collapse": (sf.bias_collapse, ("sweep_4d", "heading_lag")),
+}
 
 #: the names of every figure that ``make figures`` writes
-FIGURES = ("turning_circle", "vector_field_offset", "law_comparison_tuning",
-           "law_comparison_paths", "law_comparison_cross_track", "lake_monte_carlo",
-           "robustness_envelope", "sweep_kr_maps", "sweep_delta_gamma_maps", "sweep_4d_lines",
-           "sweep_bias_collapse")
+FIGURES = tuple(REGISTRY)
+
+
+def compute(names, cache=None):
+    """The experiments ``names`` and those they build on, each computed once:
+    ``{experiment: data}`` (``cache`` holds and receives what is already computed)."""
+    cache = {} if cache is None else cache
+
+    def get(name, chain=()):
+        if name in chain:
+            raise ValueError(f"experiment {name!r} depends on itself: {' -> '.join(chain)}")
+        if name not in EXPERIMENTS:
+            raise ValueError(f"experiment {name!r} is not known; choose from {list(EXPERIMENTS)}")
+        if name not in cache:
+            fn, deps = EXPERIMENTS[name]
+            cache[name] = fn(*[get(d, chain + (name,)) for d in deps])
+        return cache[name]
+
+    for n in names:
+        get(n)
+    return cache
 
 
 def export_all(out="figures", names=None):
-    """Regenerate the named figures (default: all) into ``out``; returns the files written."""
+    """Regenerate the named figures (default: all) into ``out``; returns the files written.
+
+    Every experiment the figures need is computed once (:func:`compute`) and handed to each
+    figure that draws it."""
     import matplotlib.pyplot as plt
     names = list(FIGURES) if not names else list(names)
-    unknown = [n for n in names if n not in FIGURES]
+    unknown = [n for n in names if n not in REGISTRY]
     if unknown:
         raise ValueError(f"figures {unknown} are not known; choose from {list(FIGURES)}")
-    functions = figure_functions()
+    needed = list(dict.fromkeys(d for n in names for d in REGISTRY[n][1]))
+    data = compute(needed)
     files = []
     for name in names:
-        fig = functions[name]()
+        fn, deps = REGISTRY[name]
+        fig = fn(*[data[d] for d in deps])
         files += export(fig, name, out)
         plt.close(fig)
     return files
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.figures", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.figures",
+                                 description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help=f"figures to make (default: all of {list(FIGURES)})")
     ap.add_argument("--out", default="figures", help="output folder (default: figures)")
     args = ap.parse_args(argv)

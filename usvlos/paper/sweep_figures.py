@@ -8,10 +8,12 @@ style (:func:`usvlos.plotting.style`). Small helpers reshape a table into a grid
 vector-field law refuses on a path (:func:`vf_refused`: ``r_v = r - delta(1/r) <= 0`` on its
 tightest arc), so that a map can show the refused region instead of failing.
 
-The sweeps of notebook ``03_parameter_sweeps`` are also here as figures that compute (or read)
-their own data when called without arguments, for :data:`usvlos.paper.figures.FIGURES`:
-:func:`kr_maps`, :func:`delta_gamma_maps`, :func:`sweep_4d_lines` and :func:`bias_collapse`;
-:func:`grid_table` runs a grid as one batch and keeps the refused cells as NaN.
+The sweeps of notebook ``03_parameter_sweeps`` are here as experiments that return tables
+(:func:`kr_tables`, :func:`delta_gamma_tables`, :func:`sweep_4d_table`,
+:func:`heading_lag_deg`; :func:`grid_table` runs a grid as one batch and keeps the refused
+cells as NaN) and figures that only draw them (:func:`kr_maps`, :func:`delta_gamma_maps`,
+:func:`sweep_4d_lines`, :func:`bias_collapse`); :mod:`usvlos.paper.figures` computes each
+table once and hands it to the figures.
 
 Conventions: a heat map's image array is ``Z[i, j]`` = the value at ``y = ys[i]``,
 ``x = xs[j]``; cells without a value are NaN (masked, drawn blank), refused cells are NaN and
@@ -32,8 +34,9 @@ from usvlos.guidance.kernels import vf_offset
 __all__ = ["METRIC_LABELS", "PARAM_LABELS", "vf_refused", "grid_of", "cell_edges",
            "heatmap", "heatmaps", "metric_lines", "metric_scatter", "grid_table",
            "theory_curves", "kr_tables", "kr_maps", "delta_gamma_tables", "delta_gamma_maps",
-           "load_sweep_4d", "sweep_4d_lines", "bias_collapse", "heading_lag_deg", "PAPER_PATHS", "T_START",
-           "KR_K", "KR_R_MIN_SPAN", "DG_DELTA", "DG_GAMMA", "STORE_4D"]
+           "load_sweep_4d", "sweep_4d_table", "sweep_4d_lines", "bias_collapse", "heading_lag_deg",
+           "PAPER_PATHS", "T_START", "KR_K", "KR_R_MIN_SPAN", "DG_DELTA", "DG_GAMMA",
+           "GRID_4D", "STORE_4D"]
 
 #: axis labels of the metric columns
 METRIC_LABELS = {
@@ -50,6 +53,13 @@ PARAM_LABELS = {
     "bias_deg": r"$\arctan(\delta/\Delta)$ [deg]",
 }
 _AGG = ("mean", "median", "min", "max")
+
+
+def _figure_legend(fig, ax, ncol=5):
+    """The legend of ``ax`` for the whole figure, above the panels (off the data)."""
+    h, lab = ax.get_legend_handles_labels()
+    if h:
+        fig.legend(h, lab, loc="outside upper center", ncol=min(len(h), ncol))
 
 
 def _label(name, labels=None):
@@ -289,7 +299,7 @@ def heatmap(table, x, y, value, *, ax=None, agg="mean", refused="refused", logx=
             cs = ax.contour(FX, FY, contours["func"](FX, FY), levels=contours["levels"],
                             colors=contours.get("colors", "w"), linewidths=0.6,
                             linestyles=contours.get("linestyles", "--"))
-            ax.clabel(cs, fmt=contours.get("fmt", "%g"), fontsize=6)
+            ax.clabel(cs, fmt=contours.get("fmt", "%g"), fontsize=7)
         for c in curves:
             c = dict(c)
             cx, cy = c.pop("x"), c.pop("y")
@@ -308,7 +318,7 @@ def heatmap(table, x, y, value, *, ax=None, agg="mean", refused="refused", logx=
             ax.plot(xs[j], ys[i], marker="*", color="r", mec="k", mew=0.4, ms=8,
                     linestyle="none", label=f"best ({best})")
             ax.annotate(f"{Z[i, j]:.3g}", (xs[j], ys[i]), xytext=(4, 3),
-                        textcoords="offset points", fontsize=6, color="r")
+                        textcoords="offset points", fontsize=7, color="r")
         ax.set_xlabel(_label(x, labels))
         ax.set_ylabel(_label(y, labels))
         if title is not None:
@@ -321,7 +331,7 @@ def heatmap(table, x, y, value, *, ax=None, agg="mean", refused="refused", logx=
                 cb.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
                 cb.ax.yaxis.set_minor_formatter(NullFormatter())
         if legend and ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="best", fontsize=6, framealpha=0.8, frameon=True)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3)   # off the map
     ax.heatmap = dict(xs=xs, ys=ys, Z=Z, refused=R)
     return fig
 
@@ -399,7 +409,7 @@ def heatmaps(tables, x, y, values=("rms_ye",), *, panel_kw=None, value_kw=None, 
                 seen.setdefault(lab, h)
         if seen:
             fig.legend(list(seen.values()), list(seen), loc="outside lower center",
-                       ncol=min(len(seen), 5), fontsize=6)
+                       ncol=min(len(seen), 5))
     return fig
 
 
@@ -500,7 +510,7 @@ def metric_lines(table, x, metrics=("rms_ye", "max_abs_ye", "overshoot", "settli
                     ax.axvline(v, color="0.3", linestyle="--", linewidth=0.7)
                     if r == 0:
                         ax.annotate(text, (v, 1.0), xycoords=("data", "axes fraction"),
-                                    xytext=(2, -2), textcoords="offset points", fontsize=6,
+                                    xytext=(2, -2), textcoords="offset points", fontsize=7,
                                     va="top")
                 if lx:
                     ax.set_xscale("log")
@@ -516,7 +526,7 @@ def metric_lines(table, x, metrics=("rms_ye", "max_abs_ye", "overshoot", "settli
                 if wrap or r == len(metrics) - 1:
                     ax.set_xlabel(_label(xn, labels))
         if hue is not None or band is not None or show_best:
-            axes[0, 0].legend(fontsize=6)
+            _figure_legend(fig, axes[0, 0])
     return fig
 
 
@@ -547,12 +557,12 @@ def metric_scatter(tables, x, metrics=("rms_ye", "max_abs_ye"), *, width=None,
                 ax.set_yscale("log")
             ax.set_xlabel(_label(x, labels))
             ax.set_ylabel(_label(m, labels))
-        axes[0, 0].legend(fontsize=6)
+        _figure_legend(fig, axes[0, 0])
     return fig
 
 
 # ----------------------------------------------------------------------------------------
-# The sweeps of notebook 03 as paper figures (zero-argument calls recompute or read the data)
+# The sweeps of notebook 03: experiments that return tables, figures that draw them
 
 #: the paper-style paths of ``usvlos/data/scenarios`` that the sweeps run on
 PAPER_PATHS = ("uturn", "lawnmower", "curve")
@@ -564,8 +574,13 @@ KR_R_MIN_SPAN = 1.8
 #: the (Delta, gamma) maps
 DG_DELTA = np.geomspace(1.5, 20.0, 10)
 DG_GAMMA = np.geomspace(1e-4, 0.3, 10)
-#: the stored 4-D sweep (k, r_min, Delta, gamma) of VFALOS on the uturn
-STORE_4D = Path(__file__).resolve().parents[1] / "data" / "sweeps" / "vfalos_4d_uturn.csv"
+#: the 4-D grid (k, r_min, Delta, gamma) of VFALOS on the uturn: 6^4 = 1296 runs, every
+#: (k, r_min) accepted on the uturn's 10 m arc
+GRID_4D = dict(k=(0.03, 0.075, 0.19, 0.48, 1.2, 3.0), r_min=(0.0, 2.0, 4.0, 6.0, 8.0, 10.0),
+               delta=(1.5, 2.5, 4.0, 6.0, 9.0, 14.0), gamma=(3e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1))
+#: where notebook 03 stores the 4-D sweep when ``USVLOS_WRITE_RESULTS=1`` (relative to the
+#: repository root)
+STORE_4D = Path("data") / "sweeps" / "vfalos_4d_uturn.csv"
 
 
 def grid_table(scenario, grid, law="vfalos", *, t_start=T_START, eps=0.5, **fixed):
@@ -664,18 +679,17 @@ def kr_tables(names=PAPER_PATHS):
     return out
 
 
-def kr_maps(tables=None, values=("rms_ye", "tv_n")):
+def kr_maps(tables, values=("rms_ye", "tv_n")):
     """Heat maps over (k, r_min) on the paper paths, refused cells hatched, with contours of
     the offset delta on the tightest arc (from ``table.attrs["kappa"]``).
 
     Parameters
     ----------
-    tables : dict, optional
-        ``{path name: table}`` as from :func:`kr_tables` (computed when None).
+    tables : dict
+        ``{path name: table}`` as from :func:`kr_tables`.
     values : sequence of str
         Rows of maps (the first shares one colour scale, the others not).
     """
-    tables = kr_tables() if tables is None else tables
     panel_kw = {}
     for name, t in tables.items():
         kappa = t.attrs.get("kappa")
@@ -712,11 +726,10 @@ def delta_gamma_tables(names=PAPER_PATHS):
             for name, sc in _paper_scenarios(names).items()}
 
 
-def delta_gamma_maps(tables=None, values=("rms_ye", "tv_n"), speed=None, k_psi=None):
+def delta_gamma_maps(tables, values=("rms_ye", "tv_n"), speed=None, k_psi=None):
     """Heat maps over (Delta, gamma) on the paper paths with the best gamma of each Delta and
     the curves of :func:`theory_curves` (speed and heading gain from the tables' ``attrs``
     unless given)."""
-    tables = delta_gamma_tables() if tables is None else tables
     first = next(iter(tables.values()))
     speed = first.attrs.get("speed", 1.5) if speed is None else speed
     k_psi = first.attrs.get("k_psi", 0.5) if k_psi is None else k_psi
@@ -728,8 +741,35 @@ def delta_gamma_maps(tables=None, values=("rms_ye", "tv_n"), speed=None, k_psi=N
                     value_kw=value_kw, curves=theory_curves(deltas, speed, k_psi), height=2.3)
 
 
-def load_sweep_4d(path=STORE_4D, kappa=0.1):
-    """The stored 4-D sweep as a DataFrame, with the offset on the arc ``d_arc`` (curvature
+def sweep_4d_table(scenario=None, grid=None, seed=0, store=None, kappa=None):
+    """The 4-D sweep of VFALOS (:data:`GRID_4D`) on the uturn as ONE :func:`usvlos.sweep.sweep`
+    call, with the offset on the arc ``d_arc`` and the heading bias
+    ``bias_deg = atan(d_arc / Delta)`` added.
+
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        Default: ``load_scenario("uturn")``.
+    grid : dict, optional
+        Default: :data:`GRID_4D`.
+    seed : int
+    store : path, optional
+        A sweep store to write (and resume from); default: none.
+    kappa : float, optional
+        Curvature of ``d_arc``; default: the path's largest.
+    """
+    from usvlos.sweep import sweep
+    if scenario is None:
+        from usvlos.scenario_files import load_scenario
+        scenario, _ = load_scenario("uturn")
+    grid = {k: list(v) for k, v in (GRID_4D if grid is None else grid).items()}
+    t = sweep(scenario, "vfalos", grid=grid, seeds=[seed], store=store, t_start=T_START,
+              progress=False)
+    return _with_bias(t, float(scenario.path.max_curvature) if kappa is None else kappa)
+
+
+def load_sweep_4d(path, kappa=0.1):
+    """A stored 4-D sweep as a DataFrame, with the offset on the arc ``d_arc`` (curvature
     ``kappa``, 1/m: the uturn's) and the heading bias ``bias_deg = atan(d_arc / Delta)``."""
     path = Path(path)
     if not path.is_file():
@@ -746,23 +786,18 @@ def _with_bias(t, kappa=0.1):
     return t
 
 
-def sweep_4d_lines(table=None, metrics=("rms_ye", "max_abs_ye", "overshoot", "settling_time",
-                                        "effort_tau_r", "tv_n")):
+def sweep_4d_lines(table, metrics=("rms_ye", "max_abs_ye", "overshoot", "settling_time",
+                                   "effort_tau_r", "tv_n")):
     """Metrics of the 4-D sweep against each of k, r_min, Delta, gamma (median, 10-90 % band
-    and best over the other three). ``table``: the sweep's table (default: the store)."""
-    table = load_sweep_4d() if table is None else table
+    and best over the other three). ``table``: the sweep's table (:func:`sweep_4d_table`)."""
     return metric_lines(table, ["k", "r_min", "delta", "gamma"], list(metrics),
                         logy={"effort_tau_r", "tv_n"}, height=1.1)
 
 
-def bias_collapse(table=None, lag_deg="auto", metrics=("rms_ye", "max_abs_ye")):
+def bias_collapse(table, lag_deg=None, metrics=("rms_ye", "max_abs_ye")):
     """Every run of the 4-D sweep against its heading bias on the arc, ``atan(delta/Delta)``,
-    one colour per Delta, with a reference line at ``lag_deg`` (``"auto"``: the
+    one colour per Delta, with a reference line at ``lag_deg`` (e.g. the
     :func:`heading_lag_deg` of the Otter on the uturn's 10 m arc at 1.5 m/s; None: no line)."""
-    table = load_sweep_4d() if table is None else table
-    if isinstance(lag_deg, str):
-        from usvlos.vessels import Otter
-        lag_deg = heading_lag_deg(Otter(), 10.0, 1.5)
     if "bias_deg" not in table.columns:
         table = _with_bias(table)
     fig = metric_scatter({f"$\\Delta$ = {d:g} m": t for d, t in table.groupby("delta")},

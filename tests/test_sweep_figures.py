@@ -321,3 +321,22 @@ def test_metric_scatter_plots_every_row_of_every_table():
     assert ax1.get_yscale() == "log"
     assert ax0.get_legend() is None                        # the legend is the figure's, off the data
     assert [x.get_text() for x in fig.legends[0].get_texts()] == ["A", "B"]
+
+
+def test_sweep_4d_table_is_one_sweep_with_the_offset_and_bias_added(tmp_path):
+    sc = ul.Scenario(vessel=ul.vessels.Otter(), path=UTURN, duration=15.0, speed=1.5,
+                     initial=dict(y=2.0, s=0.0))
+    grid = dict(k=[0.1, 1.0], r_min=[0.0, 4.0], delta=[3.0], gamma=[0.002])
+    t = sf.sweep_4d_table(sc, grid=grid, store=tmp_path / "s.csv")
+    direct = ul.sweep(sc, "vfalos", grid=grid, seeds=[0], t_start=sf.T_START, progress=False)
+    assert len(t) == 4
+    np.testing.assert_array_equal(t[direct.columns].to_numpy(float), direct.to_numpy(float))
+    np.testing.assert_allclose(t["d_arc"], ul.guidance.vf_offset(0.1, t["k"], t["r_min"]), rtol=1e-12)
+    np.testing.assert_allclose(np.tan(np.deg2rad(t["bias_deg"])) * t["delta"], t["d_arc"],
+                               rtol=1e-9, atol=1e-12)
+    back = sf.load_sweep_4d(tmp_path / "s.csv", kappa=0.1).sort_values("run")
+    np.testing.assert_allclose(back["rms_ye"], t.sort_values("run")["rms_ye"], rtol=0, atol=0)
+    # the grid of notebook 03 and of `make figures`: 6 values each, all accepted on the uturn
+    assert [len(v) for v in sf.GRID_4D.values()] == [6, 6, 6, 6]
+    K, R = np.meshgrid(sf.GRID_4D["k"], sf.GRID_4D["r_min"])
+    assert not sf.vf_refused(UTURN, K, R).any()

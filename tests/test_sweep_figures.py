@@ -324,7 +324,7 @@ def test_metric_scatter_plots_every_row_of_every_table():
 
 
 def test_sweep_4d_table_is_one_sweep_with_the_offset_and_bias_added(tmp_path):
-    sc = ul.Scenario(vessel=ul.vessels.Otter(), path=UTURN, duration=15.0, speed=1.5,
+    sc = ul.Scenario(vessel=ul.vessels.Otter(), path=UTURN, duration=40.0, speed=1.5,
                      initial=dict(y=2.0, s=0.0))
     grid = dict(k=[0.1, 1.0], r_min=[0.0, 4.0], delta=[3.0], gamma=[0.002])
     t = sf.sweep_4d_table(sc, grid=grid, store=tmp_path / "s.csv")

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib import patheffects as _patheffects
 
-# the module, not its names: usvlos.figures may import this module to register its figures
 from usvlos import plotting as _figures
 from usvlos.guidance.kernels import vf_offset
 
@@ -55,7 +55,7 @@ PARAM_LABELS = {
 _AGG = ("mean", "median", "min", "max")
 
 
-def _figure_legend(fig, ax, ncol=5):
+def _figure_legend(fig, ax, ncol=6):
     """The legend of ``ax`` for the whole figure, above the panels (off the data)."""
     h, lab = ax.get_legend_handles_labels()
     if h:
@@ -318,7 +318,8 @@ def heatmap(table, x, y, value, *, ax=None, agg="mean", refused="refused", logx=
             ax.plot(xs[j], ys[i], marker="*", color="r", mec="k", mew=0.4, ms=8,
                     linestyle="none", label=f"best ({best})")
             ax.annotate(f"{Z[i, j]:.3g}", (xs[j], ys[i]), xytext=(4, 3),
-                        textcoords="offset points", fontsize=7, color="r")
+                        textcoords="offset points", fontsize=7, color="r",
+                        path_effects=[_patheffects.withStroke(linewidth=1.5, foreground="w")])
         ax.set_xlabel(_label(x, labels))
         ax.set_ylabel(_label(y, labels))
         if title is not None:

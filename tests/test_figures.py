@@ -1,5 +1,6 @@
 """Figure export: every figure is written, twice gives the same bytes, the style holds."""
 
+import matplotlib.text
 import pytest
 
 from usvlos.paper import figures
@@ -136,6 +137,14 @@ def test_every_figure_prints_at_column_or_page_width_with_fonts_of_7_pt_or_more(
         assert min(abs(width - COLUMN), abs(width - DOUBLE)) < 1e-9, (name, width)
         assert height <= 9.0, (name, height)                   # fits a page
         assert small_texts(fig, 7.0) == [], name
+        canvas = fig.bbox
+        ticks = {id(t) for ax in fig.axes for t in ax.get_xticklabels(which="both")
+                 + ax.get_yticklabels(which="both")}      # (off-range tick labels are not drawn)
+        for t in fig.findobj(matplotlib.text.Text):              # nothing cut off at the edges
+            if t.get_visible() and t.get_text().strip() and id(t) not in ticks:
+                bb = t.get_window_extent()
+                assert (bb.x0 >= canvas.x0 - 1 and bb.x1 <= canvas.x1 + 1 and bb.y0 >= canvas.y0 - 1
+                        and bb.y1 <= canvas.y1 + 1), (name, t.get_text())
         for ax in fig.axes:                                    # legends off the data
             leg = ax.get_legend()
             if leg is not None and ax.name != "polar":

@@ -1014,8 +1014,8 @@ def tuning_figure(tuned, ylim=(0.3, 1.0)):
         nb = max(tr.budget for tr in tuned.values())
         r1 = max(int((tr.table["round"] == 1).sum()) for tr in tuned.values())
         ax.axvline(r1, color="0.5", lw=0.8, ls=":")
-        ax.text(r1 + 3, ylim[0] + 0.85 * (ylim[1] - ylim[0]), "zoomed round", va="center",
-                fontsize=7)
+        ax.annotate("zoomed round", (r1, 0.85), xycoords=("data", "axes fraction"),
+                    xytext=(3, 0), textcoords="offset points", va="center", fontsize=7)
         ax.set_xlim(1, nb)
         ax.set_ylim(*ylim)
         ax.set_xlabel("evaluations")
@@ -1048,11 +1048,13 @@ def paths_figure(results, table=None, laws=("tlos", "vfilos", "vfalos"), metric=
                 st = _style(law)
                 st.update(ls="-", lw=1.0)
                 plotting.plot_trajectory(res, ax=ax, label=_label(law), **st)
-                title = f"{_label(law)}, {pname}"
+                title = _label(law)
                 if table is not None:
                     v = table.loc[(table["path"] == pname) & (table["law"] == law), metric]
                     title += f": RMS $y_e$ {float(v.iloc[0]):.2f} m"
                 ax.set_title(title)
+                if j == 0:
+                    ax.set_ylabel(f"{pname}\nnorth x [m]")
     return fig
 
 

@@ -5,7 +5,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: figures test notebooks venv bench clean
+.PHONY: figures test notebooks venv bench clean docs
 
 venv: $(STAMP)
 
@@ -23,6 +23,9 @@ test: $(STAMP)
 
 notebooks: $(STAMP)
 	for nb in notebooks/*.ipynb; do $(VENV)/bin/jupyter-execute --inplace $$nb || exit 1; done
+
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_simulate.py

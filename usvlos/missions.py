@@ -96,7 +96,7 @@ in ``tests/test_missions.py``.  So a flat-earth conversion is not good to 1 cm o
 this module does not use it.
 
 Example files (``EXAMPLE_DIR``, shipped with the package in ``usvlos/data/missions``)
---------------------------------------------------------------------
+-------------------------------------------------------------------------------------
 ``lake.waypoints`` and ``lake.plan`` hold the same hand-made survey near the middle of
 Dianshan Lake (the largest lake near Shanghai, 31.12 N 120.971 E): home, a
 ``DO_CHANGE_SPEED`` to 1.5 m/s and 8 waypoints, four 240 m legs along 30 deg, 40 m apart.

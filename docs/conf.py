@@ -8,23 +8,25 @@ generated from the numpydoc docstrings. The build runs with warnings as errors.
 from __future__ import annotations
 
 import os
+import re as _re
 import shutil
 import sys
-from importlib.metadata import version as _version
 
 # Import the package of this checkout (the Makefile's venv installs it editable anyway).
-sys.path.insert(0, os.path.abspath(".."))
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(_HERE))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 # The API pages are generated on every build (autosummary); start from none, so that the
 # pages of a module that was renamed or removed do not linger as orphans.
-shutil.rmtree(os.path.join(os.path.dirname(os.path.abspath(__file__)), "api", "generated"),
-              ignore_errors=True)
+shutil.rmtree(os.path.join(_HERE, "api", "generated"), ignore_errors=True)
+
+import usvlos  # noqa: E402  (after the path is set)
 
 project = "usvlos"
 author = "the usvlos developers"
 copyright = "2026, the usvlos developers"
-release = _version("usvlos")
+release = usvlos.__version__
 version = release
 
 extensions = [
@@ -82,8 +84,6 @@ mathjax_path = "mathjax/tex-svg.js"
 # The docstrings write absolute values as |y_e| and file patterns as data/*.csv in plain
 # text. reStructuredText would read |...| as a substitution and a lone * as the start of
 # emphasis; escape both outside inline literals, roles, literal blocks and doctest blocks.
-import re as _re
-
 _PROTECTED = _re.compile(r"(``.+?``|:[\w:.-]+:`[^`]*`)")
 _GLOB_STAR = _re.compile(r"(?<=/)\*|\*(?=\.\w)")
 

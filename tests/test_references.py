@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+THIS = Path(__file__).resolve().relative_to(ROOT).as_posix()
 
 #: files that are not text (never scanned)
 BINARY_SUFFIXES = {".png", ".pdf", ".jpg", ".jpeg", ".gif", ".svg", ".ico", ".gz", ".zip",
@@ -187,7 +188,8 @@ def test_scanner_finds_what_it_must():
 
 def test_every_citation_points_to_a_tracked_file():
     tracked = _tracked()
-    bad = scan(tracked, _text_lines, tracked)
+    # this file is left out: its scanner test holds examples of bad citations on purpose
+    bad = scan([t for t in tracked if t != THIS], _text_lines, tracked)
     assert not bad, (f"{len(bad)} citation(s) of documents that are not in the repository "
                      f"(cite docs/theory.md, the paper's equation numbers or tracked files):\n"
                      + _report(bad))
@@ -197,7 +199,7 @@ def test_written_paths_are_still_named():
     """The list of output paths is pinned to the files that name them."""
     tracked = _tracked()
     text = "\n".join("\n".join(lines) for t in tracked
-                     if t != "tests/test_references.py"
+                     if t != THIS
                      and (lines := _text_lines(t)) is not None)
     stale = [p for p in WRITTEN if p not in text]
     assert not stale, f"WRITTEN names paths no tracked file mentions any more: {stale}"

@@ -1,4 +1,4 @@
-"""Speed of the simulator (issue 4 targets), measured in one run of this script.
+"""Speed and memory of the simulator, measured in one run of this script.
 
 Scenario: Otter 3-DOF + VFALOS + heading/speed autopilot + 0.3 m/s current at 30 deg,
 dt = 0.05 s, guidance and control at 10 Hz, 300 s runs (6,000 steps) on a waypoint path
@@ -6,7 +6,11 @@ long enough that no run ends early.
 
 Prints:
 - one run, logging every quantity to a DataFrame (us per step);
-- a batch of N = 1,000 runs (us per run-step), logging the metric columns, and with the full log;
+- a batch of N = 1,000 runs (us per run-step) returning metrics only (``log=False``: the loop
+  accumulates them), on both cores and on one (the parallel speed-up), and with the full log;
+- the cost per run-step for N = 1, 10, 100, 1,000, 10,000 runs and for durations of 100, 300
+  and 1,000 s (linear growth shows as a flat column), and the peak memory of the metrics-only
+  batch of 10,000 runs;
 - a 10 x 10 x 10 x 10 = 10,000-run sweep of k, r_min, Delta, gamma with metrics per run
   (wall clock, end to end), when ``usvlos.sweep`` is available;
 - the same scenario run by a plain per-step Python loop written below (the baseline), and the
@@ -24,12 +28,12 @@ import math
 import subprocess
 import sys
 import time
+import tracemalloc
 
 import numpy as np
 import pandas as pd
 
 import usvlos as ul
-from usvlos.simulate import METRIC_COLUMNS
 
 PATH = ul.paths.Waypoints([(0, 0), (150, 0), (150, 150), (0, 150), (0, 300)], turn_radius=10.0)
 CURRENT = ul.Current(speed=0.3, direction=math.radians(30.0))
@@ -173,10 +177,26 @@ def fresh_process_first_call():
     return tuple(float(x) for x in out.stdout.split())
 
 
+SIZES = (1, 10, 100, 1000, 10_000)
+DURATIONS = (100.0, 300.0, 1000.0)
+
+
+def ncores():
+    import numba
+    return numba.get_num_threads()
+
+
+def _batch_law(n):
+    rng = np.random.default_rng(0)
+    return ul.guidance.VFALOS(delta=rng.uniform(2, 10, n), gamma=rng.uniform(0.0005, 0.01, n),
+                              k=rng.uniform(0.1, 1.0, n), r_min=rng.uniform(0.0, 2.0, n))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="repeats per timing (best is shown)")
     ap.add_argument("--no-sweep", action="store_true", help="skip the 10,000-run sweep")
+    ap.add_argument("--quick", action="store_true", help="skip the N = 10,000 row of the table")
     args = ap.parse_args(argv)
     otter = ul.vessels.Otter()
     law = ul.guidance.VFALOS(delta=5.0, gamma=0.002, k=0.3, r_min=1.0)
@@ -190,19 +210,43 @@ def main(argv=None):
           f"(median {med / STEPS * 1e6:.3f})")
 
     n = 1000
-    rng = np.random.default_rng(0)
-    batch_law = ul.guidance.VFALOS(delta=rng.uniform(2, 10, n), gamma=rng.uniform(0.0005, 0.01, n),
-                                   k=rng.uniform(0.1, 1.0, n), r_min=rng.uniform(0.0, 2.0, n))
-    ul.simulate(otter, PATH, batch_law, columns=METRIC_COLUMNS, **KW)
-    best, med, res_b = best_of(lambda: ul.simulate(otter, PATH, batch_law,
-                                                   columns=METRIC_COLUMNS, **KW), args.repeat)
-    print(f"batch N={n}, metric columns logged: {best / STEPS / n * 1e6:.4f} us/run-step "
+    batch_law = _batch_law(n)
+    ul.simulate(otter, PATH, batch_law, log=False, **KW).metrics()
+    best, med, res_b = best_of(lambda: ul.simulate(otter, PATH, batch_law, log=False,
+                                                   **KW).metrics(), args.repeat)
+    print(f"batch N={n}, metrics only (log=False): {best / STEPS / n * 1e6:.4f} us/run-step "
           f"(median {med / STEPS / n * 1e6:.4f}); {n / best:.0f} runs/s")
-    best_m, _, _ = best_of(lambda: res_b.metrics(), args.repeat)
-    print(f"  metrics of the {n} runs: {best_m:.3f} s")
+    one_core, _, _ = best_of(lambda: ul.simulate(otter, PATH, batch_law, log=False,
+                                                 parallel=False, **KW).metrics(), 2)
+    print(f"  on one core: {one_core / STEPS / n * 1e6:.4f} us/run-step; the {ncores()} cores "
+          f"give {one_core / best:.2f}x")
     best, med, _ = best_of(lambda: ul.simulate(otter, PATH, batch_law, **KW), 2)
-    print(f"batch N={n}, all {len(ul.COLUMNS)} columns logged: {best / STEPS / n * 1e6:.4f} "
-          f"us/run-step")
+    print(f"batch N={n}, all {len(ul.simulate(otter, PATH, batch_law, duration=1.0).columns)} "
+          f"columns logged: {best / STEPS / n * 1e6:.4f} us/run-step")
+
+    print("cost per run-step (us), metrics only, by batch size N and duration:")
+    print("      N " + "".join(f"{d:>10.0f} s" for d in DURATIONS))
+    for m in SIZES:
+        if args.quick and m > 1000:
+            continue
+        law_m = _batch_law(m)
+        cells = []
+        for d in DURATIONS:
+            kw = dict(KW, duration=d, stop_at_end=False)     # every run runs every step
+            steps = int(round(d / KW["dt"]))
+            ul.simulate(otter, PATH, law_m, log=False, **kw)
+            t, _, _ = best_of(lambda: ul.simulate(otter, PATH, law_m, log=False, **kw),
+                              1 if m * steps > 1e7 else 3)
+            cells.append(t / steps / m * 1e6)
+        print(f"{m:>7d} " + "".join(f"{c:>12.4f}" for c in cells))
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[1]
+    ul.simulate(otter, PATH, _batch_law(10_000), log=False, **dict(KW, duration=100.0)).metrics()
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    print(f"metrics-only batch of 10,000 runs: peak allocations {peak / 2 ** 20:.1f} MB "
+          f"(target <= 100 MB); the full log would be "
+          f"{10_000 * 28 * 1002 * 8 / 2 ** 30:.1f} GiB")
 
     if not args.no_sweep:
         try:

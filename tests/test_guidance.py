@@ -1,4 +1,4 @@
-"""Guidance laws: the equations, their reductions, and the facts EQUATIONS.md lists."""
+"""Guidance laws: the equations, their reductions, and the facts docs/theory.md lists."""
 
 import math
 
@@ -28,7 +28,7 @@ def test_vfalos_is_alos_on_straight_lines(ye):
     assert g.vfalos_rate(ye, 0.0, 5.0, 0.002, 0.3, 1.0) == g.alos_rate(ye, 5.0, 0.002)
 
 
-def test_vfalos_is_paper_eq_15_16_on_a_counter_clockwise_circle():
+def test_vfalos_is_paper_eq_16_17_on_a_counter_clockwise_circle():
     """Paper: psi_d = gamma_c - pi/2 - beta_hat - atan((d - r_v)/Delta) (CCW circle)."""
     rng = np.random.default_rng(1)
     r, k, r_min, delta, gamma = 8.0, 0.3, 1.0, 5.0, 0.002

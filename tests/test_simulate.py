@@ -40,7 +40,7 @@ def test_vfalos_equals_alos_exactly_on_a_straight_line(otter, current30):
         np.testing.assert_array_equal(a[c].to_numpy(), b[c].to_numpy())
 
 
-def test_vfalos_run_follows_paper_eq_15_16_on_a_ccw_circle(otter):
+def test_vfalos_run_follows_paper_eq_16_17_on_a_ccw_circle(otter):
     """Rebuild psi_d from the logged positions with the paper's formula (CCW circle)."""
     r, law = 12.0, g.VFALOS(delta=5.0, gamma=0.002, k=0.3, r_min=1.0)
     path = ul.paths.Circle(center=(0.0, 0.0), radius=r, clockwise=False)
@@ -51,7 +51,7 @@ def test_vfalos_run_follows_paper_eq_15_16_on_a_ccw_circle(otter):
     r_v = g.vf_radius(r, law.k, law.r_min)
     paper = gamma_c - np.pi / 2 - d["beta_hat"] - np.arctan((dist - r_v) / law.delta)
     np.testing.assert_allclose(ul.ssa(d["psi_d"] - paper), 0.0, atol=1e-9)
-    # and beta_hat integrates paper eq. 16 (explicit Euler at the 10 Hz guidance rate)
+    # and beta_hat integrates paper eq. 17 (explicit Euler at the 10 Hz guidance rate)
     rate = law.gamma * law.delta * (dist - r_v) / np.sqrt(law.delta ** 2 + (dist - r_v) ** 2)
     np.testing.assert_allclose(np.diff(d["beta_hat"]), 0.1 * rate[:-1], atol=1e-12)
 
@@ -200,7 +200,7 @@ def test_time_varying_current_table_is_followed(otter):
 
 
 def test_mss_waypoint_case_matches_the_published_figures():
-    """EQUATIONS.md section 6: MSS's Otter waypoint case, mean |y_e| ~ 1.4 m after 50 s, max
+    """docs/theory.md section 6: MSS's Otter waypoint case, mean |y_e| ~ 1.4 m after 50 s, max
     ~ 4.9 m. MSS differs in details (6-DOF model, its own heading PID, leg switching at a
     circle of acceptance instead of the closest point), hence the tolerances."""
     scenario, laws = ul.load_scenario("mss_waypoints")

@@ -314,19 +314,7 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     metrics[i, M_tv_n] = m_tv
 
 
-@numba.njit(cache=CACHE, parallel=True, error_model="numpy")
-def run_batch(vessel_params, controller_params, segments, closed, path_length, back, ahead,
-              law_params, speed_mode, speed_params, initial_states, initial_s, current,
-              disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
-              log_index, log, store_log, metric_options, metrics, status):
-    for i in numba.prange(initial_states.shape[0]):
-        _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
-                 ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
-                 current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
-                 stop_at_end, log_index, log, store_log, metric_options, metrics, status)
-
-
-@numba.njit(cache=CACHE, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def run_serial(vessel_params, controller_params, segments, closed, path_length, back, ahead,
                law_params, speed_mode, speed_params, initial_states, initial_s, current,
                disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
@@ -457,7 +445,8 @@ _ENGINES = {}
 def engine(law_cls, vessel_cls):
     """The compiled loop for a law class and a vessel class (generated and imported once).
 
-    Returns a module with ``run_batch`` (runs over the cores) and ``run_serial``.
+    Returns a module whose ``run_serial`` runs a batch, one run after the other, without the
+    GIL (so that threads can share a batch over the cores).
     """
     key = (law_cls, vessel_cls)
     mod = _ENGINES.get(key)

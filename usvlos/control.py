@@ -6,7 +6,7 @@ The behaviour controller (ArduPilot Rover's steering and throttle controllers):
     desired rate   r_d = clip(K_psi e, +-r_max), rate-limited by r_acc per second
     yaw moment     tau_r = FF(r_d) + Kp_r (r_d - r) + Ki_r int (r_d - r) + Kd_r d/dt (r_d - r)
     surge force    tau_u = D11 U_d + Kp_u (U_d - u) + Ki_u int (U_d - u)
-    allocation     f = B^-1 [tau_u, tau_r],   B = [[1, 1], [a/2, -a/2]]   (paper eq. 12)
+    allocation     f = B^-1 [tau_u, tau_r],   B = [[1, 1], [a/2, -a/2]]   (paper eqs. 9-11)
 
 Saturation keeps steering authority: the yaw moment is honoured first (up to what the two
 propellers can give), and the surge force is reduced until both propeller thrusts fit

@@ -1,4 +1,4 @@
-"""Path-following metrics (EQUATIONS.md section 5), vectorised over runs.
+"""Path-following metrics (``docs/theory.md`` section 5), vectorised over runs.
 
 All functions take ``(N, T)`` arrays of samples (NaN after a run's end) and return one value
 per run. Integrals use the trapezoidal rule on the logged samples.

@@ -3,7 +3,7 @@
 Every path compiles to a float64 *segment table* that numba kernels use in the
 simulator's hot loop, plus a ``closed`` flag and the total arc ``length``.
 
-Conventions (see ``EQUATIONS.md`` section 1)
+Conventions (see ``docs/theory.md`` section 1)
 ---------------------------------------------
 * NED, horizontal plane: ``x`` north, ``y`` east.  The path-tangential angle
   ``gamma_p = atan2(dy/ds, dx/ds)`` is measured from north towards east.
@@ -1242,7 +1242,7 @@ class SampledCurve(_PathBase):
     the neighbouring chord (``g_0 = h_0 - ssa(h_1 - h_0) / 2``), which is the
     exact tangent for points sampled uniformly from a circle and the chord
     heading on straight ends.  Row ``i`` has ``G0 = g_i``, ``G1 = g_{i+1}`` and
-    the chord curvature (paper eq. 18 written as a curvature)
+    the chord curvature (paper eq. 19 written as a curvature)
     ``kappa_i = 2 sin(dgamma / 2) / |P_{i+1} - P_i|``, ``dgamma = ssa(g_{i+1} - g_i)``,
     which is 0 on straight parts (``|dgamma| < 1e-12`` rad counts as straight).
 

@@ -1,11 +1,13 @@
 """The batch simulation loop and its result.
 
-One call advances N runs together (a single run is N = 1): the loop over runs is a numba
-``prange``, each run a fixed-step RK4 of the continuous vessel dynamics at ``dt``, with the
-guidance law, the speed law and the autopilot sampled every ``1 / guidance_rate`` seconds
-(zero-order hold in between, as on the boat). Nothing in the loop is a Python object: the
-path, vessel, law, controller and environment are flat arrays, and the log is a preallocated
-``(N, rows, columns)`` array turned into a DataFrame once, on demand.
+One call advances N runs together (a single run is N = 1): the compiled loop of
+:mod:`usvlos._engine` (made for the law and the vessel) runs them without the GIL, in chunks
+shared by one thread per core; each run is a fixed-step RK4 of the continuous vessel dynamics
+at ``dt``, with the guidance law, the speed law and the autopilot sampled every
+``1 / guidance_rate`` seconds (zero-order hold in between, as on the boat). Nothing in the
+loop is a Python object: the path, vessel, law, controller and environment are flat arrays.
+The loop accumulates the metrics as the runs advance, and keeps a log (``(N, columns,
+rows)``, turned into a DataFrame once, on demand) unless ``log=False``.
 
 A run stops when it reaches the end of an open path (``stop_at_end``), or when its state
 becomes non-finite; the latter raises :class:`SimulationError` naming the run and the time,
@@ -19,6 +21,9 @@ import numbers
 import os
 from dataclasses import dataclass, field
 
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
 import numpy as np
 import pandas as pd
 
@@ -169,6 +174,16 @@ def _speed_arrays(scenario, n):
     return SPEED_CONSTANT, SP
 
 
+def _threads(n, parallel):
+    """Threads to share a batch of ``n`` runs over: one per core when ``parallel`` (default:
+    when there are several runs)."""
+    if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+        raise ValueError(f"parallel={parallel!r} must be True, False or None")
+    if parallel is False or (parallel is None and n == 1):
+        return 1
+    return max(1, min(n, numba.get_num_threads()))
+
+
 def _default_log_budget():
     """A quarter of the machine's physical memory, bytes."""
     try:
@@ -236,30 +251,39 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     LP = law.matrix(n)
     options = np.array([-np.inf if t_start is None else float(t_start) - 1e-9, float(eps)])
     loop = _engine.engine(type(law), type(vessel))
-    run = loop.run_batch if (parallel if parallel is not None else n > 1) else loop.run_serial
+    threads = _threads(n, parallel)
     back, ahead = (float(x) for x in scenario.search_window)
     status = np.zeros((n, len(STATUS)), dtype=np.int64)
     metrics = np.full((n, len(LOOP_METRICS)), np.nan)
 
-    def launch(idx, capacity):
-        """Run the runs ``idx`` with a log of ``capacity`` rows; returns their log."""
+    def run_chunk(idx, capacity):
         m = idx.size
         buf = np.full((m, len(cols), capacity if log else 0), np.nan)
         st = np.zeros((m, len(STATUS)), dtype=np.int64)
         me = np.full((m, len(LOOP_METRICS)), np.nan)
-        args = (vessel.params(), cp, path.segments, bool(path.closed), float(path.length),
-                back, ahead, LP[idx], smode, SP[idx], X0[idx], S0[idx], cur[idx], dist[idx],
-                noise[idx], float(scenario.dt), nsteps, spg, log_every,
-                bool(scenario.stop_at_end), col_idx, buf, bool(log), options, me, st)
+        loop.run_serial(vessel.params(), cp, path.segments, bool(path.closed),
+                        float(path.length), back, ahead, LP[idx], smode, SP[idx], X0[idx],
+                        S0[idx], cur[idx], dist[idx], noise[idx], float(scenario.dt), nsteps,
+                        spg, log_every, bool(scenario.stop_at_end), col_idx, buf, bool(log),
+                        options, me, st)
+        status[idx] = st
+        metrics[idx] = me
+        return buf
+
+    def launch(idx, capacity):
+        """Run the runs ``idx`` with a log of ``capacity`` rows; returns their log. The
+        compiled loop releases the GIL: chunks of runs go to threads, one per core."""
         try:
-            run(*args)
+            if threads == 1 or idx.size == 1:
+                return run_chunk(idx, capacity)
+            chunks = np.array_split(idx, min(idx.size, 4 * threads))
+            with ThreadPoolExecutor(threads) as pool:
+                bufs = list(pool.map(lambda c: run_chunk(c, capacity), chunks))
+            return np.concatenate(bufs, axis=0)
         except Exception as e:              # numba's typing and lowering errors
             if type(e).__module__.startswith("numba"):
                 raise _engine.compile_error(type(law), e) from e
             raise
-        status[idx] = st
-        metrics[idx] = me
-        return buf
 
     everyone = np.arange(n)
     capacity = _initial_capacity(scenario, n_rows_max) if log else 0

@@ -66,7 +66,7 @@ Failures
 
 Parallelism
     With ``executor=None`` (the default) the chunks run one after another in this process and
-    the kernel's ``prange`` spreads each over every core numba may use. A chunk sent to an
+    the simulator shares each over every core numba may use (one thread per core). A chunk sent to an
     executor runs the serial kernel instead (one thread per task whatever the worker's numba
     settings, the same effect as ``numba.set_num_threads(1)`` in each worker and safe in
     forked workers), so a pool of P processes uses P cores without oversubscription; a thread
@@ -160,8 +160,8 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
     seeds : ndarray of int64, shape (n,)
     t_start, eps : metric options
     parallel : bool
-        True: the parallel kernel (numba prange over the runs); False: the serial kernel,
-        one thread, for executor workers.
+        True: the runs of the chunk shared by one thread per core; False: one thread, for
+        executor workers.
     first_run : int
         Global index of the chunk's first run (for error messages).
     """

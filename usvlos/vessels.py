@@ -1,6 +1,6 @@
 """Vessel models: Fossen's 3-DOF maneuvering model (the Otter) and the paper's kinematic model.
 
-Frame and signs follow ``shared/reference/EQUATIONS.md`` section 2: NED, ``nu = [u, v, r]``
+Frame and signs follow ``docs/theory.md`` sections 1 and 2: NED, ``nu = [u, v, r]``
 (body-fixed velocities over ground), current through the relative velocity
 ``nu_r = nu - nu_c``, thrust ``tau_u = f1 + f2``, ``tau_r = (a/2)(f1 - f2)`` with ``f1`` the
 port propeller (more port thrust turns to starboard).
@@ -563,7 +563,7 @@ def _crossflow(p, vr, r):
 
 @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
 def _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r):
-    """d/dt of [x, y, psi, u, v, r, n1, n2] for the 3-DOF model (EQUATIONS.md section 2).
+    """d/dt of [x, y, psi, u, v, r, n1, n2] for the 3-DOF model (``docs/theory.md`` section 2).
 
     Scalars in, a tuple out (keeps the RK4 stages in registers).
     """

@@ -1,4 +1,4 @@
-"""The guidance laws as pure functions (EQUATIONS.md section 3), one short unit per equation.
+"""The guidance laws as pure functions (``docs/theory.md`` section 3), one short unit per equation.
 
 They take floats or numpy arrays (they are written with numpy ufuncs only), so they serve an
 analysis as they are; numba compiles the same functions for the simulator's hot loop.
@@ -70,7 +70,7 @@ def ilos_rate(y_e, y_int, delta, sigma):
 
 
 def alos_heading(gamma_p, y_e, beta_hat, delta):
-    """Adaptive LOS (Fossen 2023, IEEE TCST 31:2887; paper eq. 13):
+    """Adaptive LOS (Fossen 2023, IEEE TCST 31:2887; paper eq. 14):
     ``psi_d = gamma_p - beta_hat - atan(y_e / Delta)``.
 
     Examples
@@ -82,7 +82,7 @@ def alos_heading(gamma_p, y_e, beta_hat, delta):
 
 
 def alos_rate(y_e, delta, gamma):
-    """ALOS adaptation ``beta_hat' = gamma Delta y_e / sqrt(Delta^2 + y_e^2)`` (paper eq. 14).
+    """ALOS adaptation ``beta_hat' = gamma Delta y_e / sqrt(Delta^2 + y_e^2)`` (paper eq. 15).
 
     Examples
     --------
@@ -107,7 +107,7 @@ def tlos_lookahead(y_e, delta_min, delta_max, k_delta):
 def vf_offset(kappa, k, r_min):
     """Inward offset of the vector field, ``delta(kappa) = (2/pi) r_min atan(kappa / k)``.
 
-    The paper's vector-field radius (eq. 17) written in signed curvature:
+    The paper's vector-field radius (eq. 18) written in signed curvature:
     ``r_v = r - delta``; odd in kappa, ``|delta| < r_min``, ``delta(0) = 0``.
 
     Examples
@@ -120,7 +120,7 @@ def vf_offset(kappa, k, r_min):
 
 
 def vf_radius(r, k, r_min):
-    """The paper's vector-field radius (eq. 17): ``r_v = atan(k r) (2/pi) r_min + (r - r_min)``.
+    """The paper's vector-field radius (eq. 18): ``r_v = atan(k r) (2/pi) r_min + (r - r_min)``.
 
     Examples
     --------
@@ -131,10 +131,10 @@ def vf_radius(r, k, r_min):
 
 
 def vfalos_heading(gamma_p, y_e, kappa, beta_hat, delta, k, r_min):
-    """VFALOS for both turn directions and straight lines (EQUATIONS.md section 3):
+    """VFALOS for both turn directions and straight lines (``docs/theory.md`` section 7):
     ``e_v = y_e - delta(kappa)``, ``psi_d = gamma_p - beta_hat - atan(e_v / Delta)``.
 
-    On a straight line it is ALOS; on a counter-clockwise circle it is the paper's eq. 15
+    On a straight line it is ALOS; on a counter-clockwise circle it is the paper's eq. 16
     (there ``e_v = d - r_v``); on a clockwise circle its mirror image.
 
     Examples
@@ -148,7 +148,7 @@ def vfalos_heading(gamma_p, y_e, kappa, beta_hat, delta, k, r_min):
 
 
 def vfalos_rate(y_e, kappa, delta, gamma, k, r_min):
-    """VFALOS adaptation ``beta_hat' = gamma Delta e_v / sqrt(Delta^2 + e_v^2)`` (paper eq. 16
+    """VFALOS adaptation ``beta_hat' = gamma Delta e_v / sqrt(Delta^2 + e_v^2)`` (paper eq. 17
     in the form valid for both turn directions).
 
     Examples
@@ -212,7 +212,7 @@ def nelson_orbit_course(gamma_c, d, rho, lam, k):
 
 
 def speed_law(y_e, chi_err, u_max, u_min, y_max, chi_max):
-    """The paper's speed law (eq. 19), implemented as written:
+    """The paper's speed law (eq. 30), implemented as written:
     ``U_d = max(U_max (1 - |y_e|/y_max - |chi_err|/chi_max) + U_min, U_min)``.
 
     As written its peak is ``U_max + U_min`` (on the path with no course error).

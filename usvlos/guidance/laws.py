@@ -188,7 +188,7 @@ class VFILOS(GuidanceLaw):
 
 @dataclass(frozen=True, eq=False)
 class VFALOS(GuidanceLaw):
-    """Vector-field adaptive LOS (the paper, eqs. 15-17, in the form valid for both turn
+    """Vector-field adaptive LOS (the paper, eqs. 16-18, in the form valid for both turn
     directions; ``docs/theory.md`` section 7), with the projection ``|beta_hat| <= beta_max``.
 
     Examples

@@ -1,4 +1,4 @@
-"""Desired-speed laws: a constant speed, the paper's eq. 19, or Lenes' variant."""
+"""Desired-speed laws: a constant speed, the paper's eq. 30, or Lenes' variant."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ SPEED_CONSTANT, SPEED_PAPER, SPEED_LENES = 0, 1, 2
 
 @dataclass(frozen=True, eq=False)
 class SpeedLaw:
-    """Cross-track and course-error dependent desired speed (paper eq. 19).
+    """Cross-track and course-error dependent desired speed (paper eq. 30).
 
     ``U_d = max(U_max (1 - |y_e|/y_max - |chi_err|/chi_max) + U_min, U_min)``, implemented as
     written (peak ``U_max + U_min``); ``variant="lenes"`` drops the ``+ U_min`` (Lenes 2019).

@@ -80,6 +80,12 @@ _LINE = (0.0, 0.0)
 # ----------------------------------------------------------------------------------------
 # Gains by principle
 
+
+def _whole(duration, period=0.1):
+    """``duration`` rounded up to a whole number of logging periods (a Scenario refuses
+    durations that are not), to 1e-9 s."""
+    return round(math.ceil(duration / period - 1e-9) * period, 9)
+
 def design_gains(zeta, speed=SPEED, delta=DELTA):
     """The adaptive gain for damping ratio ``zeta`` and the VFILOS gain of equal linear effect.
 
@@ -309,7 +315,7 @@ def sinusoid_response(vessel, laws, omegas, amplitude, mean_cross=0.0, periods=4
     for omega in np.atleast_1d(np.asarray(omegas, dtype=float)):
         check_positive("omegas", omega)
         T = 2.0 * math.pi / omega
-        dur = settle + periods * T
+        dur = _whole(settle + periods * T, 0.1 if dt is None else dt)
         tt = np.arange(0.0, dur + 20.0, min(T / 64.0, 1.0))
         ce = mean_cross + amplitude * np.sin(omega * tt)
         cur = Current.from_table(tt, np.abs(ce), np.where(ce >= 0, math.pi / 2, -math.pi / 2))
@@ -417,7 +423,8 @@ def _run_laws(vessel, path, zetas, case_columns, t_from, t_to=None, laws=None, *
     laws = make_laws(zetas) if laws is None else laws
     out, results = [], {}
     for name, law in laws.items():
-        res = simulate(vessel, path, law, columns=["y_e", "beta_hat", "y_int", "psi", "u", "v"],
+        res = simulate(vessel, path, law,
+                       columns=("y_e", "psi", "u", "v") + tuple(type(law).states),
                        **{**_kw(vessel), **options})
         results[name] = res
         r, mx = _window_metrics(res, t_from, t_to)
@@ -484,7 +491,7 @@ def rotating_current(vessel, periods=(300.0, 600.0, 1200.0), speed=0.5, zetas=ZE
     tables, results = [], {}
     for T in periods:
         check_positive("periods", T)
-        duration = turns * T
+        duration = _whole(turns * T)
         t = np.linspace(0.0, duration + 10.0, 2049)
         cur = Current.from_table(t, np.full(t.size, speed), 2.0 * math.pi * t / T)
         tab, res = _run_laws(vessel, _line(4.0 * SPEED * duration + 200.0), zetas,
@@ -544,7 +551,7 @@ def circles(vessel, radii=(10.0, 20.0, 50.0), current_speeds=(0.3, 0.6), zetas=Z
     for R in radii:
         check_positive("radii", R)
         circle = _paths.Circle(center=(0.0, 0.0), radius=R, clockwise=True)
-        duration = laps * 2.0 * math.pi * R / SPEED
+        duration = _whole(laps * 2.0 * math.pi * R / SPEED)
         for zeta in np.atleast_1d(zetas):
             tab, res = _run_laws(vessel, circle, [float(zeta)],
                                  {"regime": "circle", "case": f"R = {R:.0f} m"},

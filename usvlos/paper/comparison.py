@@ -106,7 +106,7 @@ ENVELOPE_SPEEDS = tuple(round(0.02 * i, 6) for i in range(71))      # 0 to 1.4 m
 KAPPA_ARC_FRACTION = 0.5
 #: nominal sensor noise: the lake scenario's GNSS (0.3 m per axis) and compass (1 deg)
 NOMINAL_NOISE = SensorNoise(position_std=0.3, heading_std=math.radians(1.0))
-#: the paper's speed law (eq. 19) with a peak of 1.5 m/s, the constant speed of the scenarios
+#: the paper's speed law (eq. 30) with a peak of 1.5 m/s, the constant speed of the scenarios
 PAPER_SPEED_LAW = SpeedLaw(u_max=1.0, u_min=0.5, y_max=5.0, chi_max=math.pi / 2,
                            variant="paper")
 _LABEL = {"los": "LOS", "ilos": "ILOS", "alos": "ALOS", "tlos": "TLOS", "vfilos": "VFILOS",

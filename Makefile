@@ -19,6 +19,7 @@ figures: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m usvlos.paper.figures --out figures
 
 test: $(STAMP)
+	$(PY) -m ruff check usvlos tests benchmarks
 	$(PY) -m pytest -q
 
 notebooks: $(STAMP)
@@ -29,6 +30,8 @@ docs: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_simulate.py
+	$(PY) benchmarks/bench_own_law.py
+	$(PY) benchmarks/bench_store.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -204,7 +204,7 @@ def main(argv=None):
     print(f"fresh process: import {t_import:.2f} s, first simulate (compile or load cache) "
           f"{t_first:.2f} s")
 
-    ul.simulate(otter, PATH, law, **KW).df          # warm up in this process
+    _ = ul.simulate(otter, PATH, law, **KW).df      # warm up in this process
     best, med, res = best_of(lambda: ul.simulate(otter, PATH, law, **KW).df, args.repeat * 4)
     print(f"one run, full log to a DataFrame: {best / STEPS * 1e6:.3f} us/step "
           f"(median {med / STEPS * 1e6:.3f})")
@@ -235,7 +235,8 @@ def main(argv=None):
             kw = dict(KW, duration=d, stop_at_end=False)     # every run runs every step
             steps = int(round(d / KW["dt"]))
             ul.simulate(otter, PATH, law_m, log=False, **kw)
-            t, _, _ = best_of(lambda: ul.simulate(otter, PATH, law_m, log=False, **kw),
+            t, _, _ = best_of(lambda law_m=law_m, kw=kw: ul.simulate(otter, PATH, law_m,
+                                                                     log=False, **kw),
                               1 if m * steps > 1e7 else 3)
             cells.append(t / steps / m * 1e6)
         print(f"{m:>7d} " + "".join(f"{c:>12.4f}" for c in cells))

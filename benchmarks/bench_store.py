@@ -167,7 +167,7 @@ def main():
               f"formatting {t_fmt:.2f} s CPU ({1e6 * t_fmt / n_runs:.1f} us/run; pandas to_csv "
               f"{t_pandas:.2f} s, same bytes), SHA-256 {t_hash:.2f} s")
         print(f"reading the complete store again (no run): {t_read:.2f} s")
-        print(f"store files: " + ", ".join(f"{p.name} {p.stat().st_size / 2 ** 10:,.1f} KiB"
+        print("store files: " + ", ".join(f"{p.name} {p.stat().st_size / 2 ** 10:,.1f} KiB"
                                            for p in sorted(folder.glob("s0.csv*"))))
 
         nbytes, seconds = metadata_size(folder, 1_000_000)

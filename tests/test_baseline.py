@@ -21,6 +21,9 @@ def test_plain_python_baseline_agrees_with_the_compiled_loop():
     base = bench.python_baseline(law, otter)
     ref = ul.simulate(otter, bench.PATH, law, **bench.KW).df
     assert len(base) == bench.STEPS // 2 + 1 == len(ref)
-    for col in ("x", "y", "psi", "u", "y_e", "psi_d", "beta_hat"):
+    for col in ("x", "y", "u", "y_e", "beta_hat"):
         np.testing.assert_allclose(ref[col].to_numpy(), base[col].to_numpy(), rtol=0,
                                    atol=1e-9, err_msg=col)
+    for col in ("psi", "psi_d"):                 # angles: equal up to whole turns
+        d = ul.ssa(ref[col].to_numpy() - base[col].to_numpy())
+        np.testing.assert_allclose(d, 0.0, atol=1e-9, err_msg=col)

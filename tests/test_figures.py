@@ -49,7 +49,6 @@ def test_unknown_figure_is_refused(tmp_path):
 
 import itertools  # noqa: E402
 
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 import usvlos as ul  # noqa: E402

@@ -2,13 +2,13 @@
 metrics of the log, a metrics-only batch keeps no log, a log is sized to the rows that are
 logged, and a log that could exceed the memory budget is refused before anything starts."""
 
+import importlib
 import tracemalloc
 
 import numpy as np
 import pytest
 
 import usvlos as ul
-import importlib
 
 sim = importlib.import_module("usvlos.simulate")
 
@@ -53,7 +53,7 @@ def test_metrics_only_batch_keeps_no_log_and_gives_the_same_numbers():
     np.testing.assert_array_equal(lean.metrics(t_start=30.0).to_numpy(),
                                   full.metrics(t_start=30.0).to_numpy())
     with pytest.raises(ValueError, match="keeps no log"):
-        lean.df
+        _ = lean.df
     with pytest.raises(ValueError, match=r"its loop computed the metrics for t_start=30.0"):
         lean.metrics(t_start=10.0)
     with pytest.raises(ValueError, match="no effect with log=False"):

@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from usvlos import missions as M
 from usvlos import missions
+from usvlos import missions as M
 from usvlos.missions import EXAMPLE_DIR, Mission, Skipped, load, to_geodetic, to_ned
 from usvlos.paths import Waypoints
 

@@ -218,7 +218,7 @@ def test_grid_table_runs_the_accepted_cells_as_one_batch_and_keeps_refused_ones_
     assert np.ptp(Z[0, :]) == 0.0
     with pytest.raises(ValueError, match="'nope'"):
         sf.grid_table(sc, grid, law="nope")
-    los = sf.grid_table(sc, dict(delta=[3.0, 6.0]), law="los")            # no vector field
+    los = sf.grid_table(sc, dict(delta=[3.0, 6.0]), law="los", t_start=10.0)   # no vector field
     assert not los["refused"].any() and los["iae"].notna().all()
 
 

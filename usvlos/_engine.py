@@ -26,7 +26,6 @@ import tempfile
 from pathlib import Path
 
 import numba
-import numpy as np
 from numba.core import types as _nbtypes
 from numba.extending import overload
 

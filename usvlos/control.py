@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from usvlos._validate import check_finite, check_nonnegative, check_positive
-from usvlos.vessels import (P_KNEG, P_KPOS, P_NMAX, P_NMIN, P_YP, Vessel3DOF, _crossflow)
+from usvlos.vessels import P_KNEG, P_KPOS, P_NMAX, P_NMIN, P_YP, Vessel3DOF, _crossflow
 
 __all__ = [
     "ControllerParams",

@@ -16,8 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter
 
-from usvlos._validate import (as_batch, as_real_array, check_finite, check_nonnegative,
-                              check_positive)
+from usvlos._validate import (
+    as_batch,
+    as_real_array,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+)
 
 __all__ = ["Current", "Disturbance", "SensorNoise", "run_generators"]
 

@@ -962,7 +962,7 @@ class Line(_PathBase):
         object.__setattr__(self, "length", length)
 
     @classmethod
-    def from_heading(cls, start, heading, length) -> "Line":
+    def from_heading(cls, start, heading, length) -> Line:
         """Line from ``start`` along ``heading`` (rad from north towards east) of ``length`` m (> 0)."""
         st = _point2("start", start)
         h = _finite_float("heading", heading)
@@ -1337,7 +1337,7 @@ class SampledCurve(_PathBase):
         object.__setattr__(self, "length", length)
 
     @classmethod
-    def from_csv(cls, path, x="x", y="y", *, closed=False) -> "SampledCurve":
+    def from_csv(cls, path, x="x", y="y", *, closed=False) -> SampledCurve:
         """Read a sampled curve from a CSV file with a header line.
 
         Parameters

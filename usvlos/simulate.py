@@ -19,9 +19,8 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from dataclasses import dataclass, field
-
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -436,8 +435,11 @@ class Result:
         parameters : bool
             Prepend the per-run parameters.
         """
-        _metrics.check_options(t_start, eps)
-        same = (self.loop_metrics is not None
+        if self.log is None:
+            _metrics.check_options(t_start, eps)     # with a log, compute() checks them
+        real = (t_start is None or isinstance(t_start, numbers.Real)) and isinstance(
+            eps, numbers.Real) and not isinstance(eps, (bool, np.bool_))
+        same = (real and self.loop_metrics is not None
                 and (t_start is None) == (self.metric_options[0] is None)
                 and (t_start is None or float(t_start) == float(self.metric_options[0]))
                 and float(eps) == self.metric_options[1])

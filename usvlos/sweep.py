@@ -99,9 +99,9 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from usvlos._engine import STATUS
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
-from usvlos._engine import STATUS
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
 
 try:                                     # POSIX record locks; not on Windows
@@ -853,6 +853,7 @@ class _CsvStore:
 
     def _new_meta(self, chunk_size):
         import numba
+
         import usvlos
         return {
             "format": STORE_FORMAT[0], "format_version": STORE_FORMAT[1],

@@ -6,13 +6,34 @@ states, heading and rates, which the simulator compiles and runs in batch. A use
 declared the same way (see :mod:`usvlos.guidance.law`).
 """
 
-from usvlos.guidance.kernels import (alos_heading, alos_rate, ilos_heading, ilos_rate,
-                                     lenes_speed_law, los_heading, nelson_line_course,
-                                     nelson_orbit_course, speed_law, tlos_lookahead,
-                                     vf_offset, vf_radius, vfalos_heading, vfalos_rate,
-                                     vfilos_heading, vfilos_rate)
-from usvlos.guidance.law import (LAWS, GuidanceLaw, LawInputs, LawState, law_class, make_law,
-                                 param, register)
+from usvlos.guidance.kernels import (
+                                     alos_heading,
+                                     alos_rate,
+                                     ilos_heading,
+                                     ilos_rate,
+                                     lenes_speed_law,
+                                     los_heading,
+                                     nelson_line_course,
+                                     nelson_orbit_course,
+                                     speed_law,
+                                     tlos_lookahead,
+                                     vf_offset,
+                                     vf_radius,
+                                     vfalos_heading,
+                                     vfalos_rate,
+                                     vfilos_heading,
+                                     vfilos_rate,
+)
+from usvlos.guidance.law import (
+                                     LAWS,
+                                     GuidanceLaw,
+                                     LawInputs,
+                                     LawState,
+                                     law_class,
+                                     make_law,
+                                     param,
+                                     register,
+)
 from usvlos.guidance.laws import ALOS, BUILTIN_LAWS, ILOS, LOS, TLOS, VFALOS, VFILOS, Nelson
 from usvlos.guidance.speed import SpeedLaw
 

@@ -57,7 +57,7 @@ from __future__ import annotations
 import collections
 import math
 import numbers
-from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from dataclasses import MISSING, field, fields, is_dataclass
 from typing import NamedTuple
 
 import numpy as np

@@ -12,8 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usvlos.guidance.kernels import (_alos, _alos_rate, _ilos, _ilos_rate, _los, _nelson_line,
-                                     _nelson_orbit, _tlos_delta, _vf_offset, vf_offset)
+from usvlos.guidance.kernels import (
+    _alos,
+    _alos_rate,
+    _ilos,
+    _ilos_rate,
+    _los,
+    _nelson_line,
+    _nelson_orbit,
+    _tlos_delta,
+    _vf_offset,
+    vf_offset,
+)
 from usvlos.guidance.law import LAWS, GuidanceLaw, make_law, param, register
 
 __all__ = ["LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS",

@@ -21,6 +21,7 @@ import numpy as np
 from usvlos import plotting
 from usvlos.guidance.kernels import vf_offset
 from usvlos.maneuvers import turning_circle as _turning_circle
+from usvlos.paper import adaptation as ada
 from usvlos.paper import comparison as cmp
 from usvlos.paper import sweep_figures as sf
 from usvlos.plotting import COLUMN, export, style
@@ -88,6 +89,9 @@ EXPERIMENTS = {
     "dg_tables": (sf.delta_gamma_tables, ()),
     "sweep_4d": (sf.sweep_4d_table, ()),
     "heading_lag": (lambda: sf.heading_lag_deg(Otter(), 10.0, 1.5), ()),
+    "adaptation_linear": (lambda: ada.linear_view()[:2], ()),
+    "adaptation_regimes": (ada.default_regimes, ()),
+    "adaptation_strong": (lambda: ada.strong_current(Otter(), ada.STRONG_SPEEDS)[0], ()),
 }
 
 #: ``{figure: (function, (experiments it draws, in order))}``
@@ -104,6 +108,9 @@ REGISTRY = {
     "sweep_delta_gamma_maps": (sf.delta_gamma_maps, ("dg_tables",)),
     "sweep_4d_lines": (sf.sweep_4d_lines, ("sweep_4d",)),
     "sweep_bias_collapse": (sf.bias_collapse, ("sweep_4d", "heading_lag")),
+    "adaptation_bode": (lambda lv: ada.bode_figure(*lv), ("adaptation_linear",)),
+    "adaptation_regimes": (lambda rg: ada.regimes_figure(*rg), ("adaptation_regimes",)),
+    "adaptation_strong_current": (ada.strong_current_figure, ("adaptation_strong",)),
 }
 
 #: the names of every figure that ``make figures`` writes

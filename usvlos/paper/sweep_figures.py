@@ -614,7 +614,7 @@ def grid_table(scenario, grid, law="vfalos", *, t_start=T_START, eps=0.5, **fixe
     >>> import usvlos as ul
     >>> sc = ul.Scenario(vessel=ul.vessels.Otter(), duration=10.0, initial=dict(y=1.0, s=0.0),
     ...                  path=ul.paths.Waypoints([(0, 0), (60, 0), (60, 20)], turn_radius=10.0))
-    >>> t = grid_table(sc, dict(k=[0.05, 1.0], r_min=[1.0, 30.0]))
+    >>> t = grid_table(sc, dict(k=[0.05, 1.0], r_min=[1.0, 30.0]), t_start=2.0)
     >>> t[["k", "r_min", "refused"]].to_numpy().tolist()
     [[0.05, 1.0, False], [0.05, 30.0, True], [1.0, 1.0, False], [1.0, 30.0, False]]
     >>> bool(t["iae"].isna().tolist() == [False, True, False, False])

@@ -245,3 +245,52 @@ def test_engine_module_layout_is_derived_from_the_declarations():
         if c not in state:
             assert src.count(f"vals[C_{c}] = ") == 1, c
     importlib.import_module("usvlos.simulate")
+
+
+def test_a_user_law_in_a_scenario_file_and_on_the_command_line(tmp_path, monkeypatch, capsys):
+    """``law = "package.module:ClassName"`` in a scenario file, and ``--law module:Class`` on
+    the command line, run a user's law declared in a module."""
+    (tmp_path / "mylaws_cli.py").write_text(textwrap.dedent('''
+        import math
+        from dataclasses import dataclass
+        from usvlos.guidance import GuidanceLaw, param
+
+        @dataclass(frozen=True, eq=False)
+        class SoftLOS(GuidanceLaw):
+            delta: float = param(4.0, low=0.0, low_open=True)
+            gain_deg: float = param(0.8, low=0.0)
+            turn: float = param(0.1, unit="rad")
+            @staticmethod
+            def heading(p, x, g):
+                return g.gamma_p - p.gain_deg * math.atan(g.y_e / p.delta) + 0.0 * p.turn
+    '''))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    f = tmp_path / "s.toml"
+    f.write_text(textwrap.dedent('''
+        duration = 30.0
+        [path]
+        type = "line"
+        start = [0, 0]
+        end = [100, 0]
+        [initial]
+        y = 3.0
+        [laws.soft]
+        law = "mylaws_cli:SoftLOS"
+        delta = 6.0
+        turn_deg = 90.0
+    '''))
+    scenario, laws = ul.load_scenario(f)
+    law = laws["soft"]
+    assert type(law).__name__ == "SoftLOS" and law.delta == 6.0
+    assert law.turn == pytest.approx(math.pi / 2)          # declared unit="rad": degrees allowed
+    f.write_text(f.read_text().replace("turn_deg", "delta_deg"))
+    with pytest.raises(ValueError, match="delta_deg"):
+        ul.load_scenario(f)
+    f.write_text(f.read_text().replace("delta_deg = 90.0", ""))
+    from usvlos import cli
+    assert cli.main(["simulate", str(f), "--law", "soft", "--out", str(tmp_path / "a.csv")]) == 0
+    assert cli.main(["simulate", str(f), "--law", "mylaws_cli:SoftLOS", "--set", "delta=5",
+                     "--out", str(tmp_path / "b.csv")]) == 0
+    import pandas as pd
+    a, b = pd.read_csv(tmp_path / "a.csv"), pd.read_csv(tmp_path / "b.csv")
+    assert len(a) == len(b) == 301 and a["y_e"].iloc[-1] != b["y_e"].iloc[-1]

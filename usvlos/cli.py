@@ -289,13 +289,25 @@ def _load(args):
     return scenario, laws
 
 
-def _law(name, laws, overrides):
+def _law_ref(name, laws):
+    """How to build the law ``name``: one of the scenario file's laws (maybe a user's), a
+    registered law, or a user's law given as ``package.module:ClassName``."""
     from usvlos.guidance import LAWS
-    from usvlos.scenario_files import build_law
     key = name.lower()
-    if key not in LAWS:
-        raise CLIError(f"--law {name!r} is not known; choose from {sorted(LAWS)}")
-    return build_law(key, overrides, f"--law {name}", base=laws.get(key))
+    if key in laws:
+        cls = type(laws[key])
+        return f"{cls.__module__}:{cls.__qualname__}"
+    if key in LAWS or ":" in name:
+        return name
+    raise CLIError(f"--law {name!r} is not known; choose from {sorted(set(LAWS) | set(laws))} "
+                   "or give package.module:ClassName")
+
+
+def _law(name, laws, overrides):
+    """The law ``name`` (see :func:`_law_ref`) with ``overrides``, from the scenario's values."""
+    from usvlos.scenario_files import build_law
+    return build_law(_law_ref(name, laws), overrides, f"--law {name}",
+                     base=laws.get(name.lower()))
 
 
 def _law_names(text, option="--laws"):
@@ -303,7 +315,7 @@ def _law_names(text, option="--laws"):
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
         raise CLIError(f"{option} {text!r} needs at least one law")
-    unknown = [n for n in names if n.lower() not in LAWS]
+    unknown = [n for n in names if n.lower() not in LAWS and ":" not in n]
     if unknown:
         raise CLIError(f"{option}: {unknown[0]!r} is not known; choose from {sorted(LAWS)}")
     if len({n.lower() for n in names}) < len(names):
@@ -323,10 +335,10 @@ _PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 def _cmd_simulate(args):
     import usvlos as ul
-    overrides = parse_set(args.set, args.law)          # names and types checked first
     out = _output_file(args.out, "--out", (".csv",)) if args.out is not None else None
     plot = _output_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot is not None else None
     scenario, laws = _load(args)
+    overrides = parse_set(args.set, _law_ref(args.law, laws))  # names and types checked first
     law = _law(args.law, laws, overrides)
     res = ul.simulate(scenario, law)
     m = res.metrics(t_start=args.t_start)

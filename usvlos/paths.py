@@ -4,7 +4,7 @@ Every path compiles to a float64 *segment table* that numba kernels use in the
 simulator's hot loop, plus a ``closed`` flag and the total arc ``length``.
 
 Conventions (see ``docs/theory.md`` section 1)
----------------------------------------------
+-----------------------------------------------
 * NED, horizontal plane: ``x`` north, ``y`` east.  The path-tangential angle
   ``gamma_p = atan2(dy/ds, dx/ds)`` is measured from north towards east.
 * ``ssa(a) = (a + pi) mod 2pi - pi`` wraps angles to ``[-pi, pi)``.

@@ -30,6 +30,9 @@ A scenario file (read with the standard library's ``tomllib``) holds everything 
     [laws.vfalos]             # one table per law, its parameters (angles as *_deg)
     delta = 5.0
 
+    [laws.mine]               # a user's law: law = "package.module:ClassName"
+    law = "mylaws:CurvatureLOS"
+
 Angles may be given in degrees (keys ending in ``_deg``) and become radians inside; only
 angles take the suffix (:data:`LAW_ANGLES`, :data:`ANGLES`): ``delta_deg`` is an error, not
 0.087 m. Numbers must be TOML numbers (``dt = "0.05"`` and ``dt = true`` are refused), and
@@ -57,7 +60,7 @@ from usvlos.scenario import Scenario
 PACKAGE_SCENARIOS = Path(str(resources.files("usvlos") / "data" / "scenarios"))
 
 __all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario", "PACKAGE_SCENARIOS",
-           "LAW_ANGLES", "ANGLES", "law_fields", "build_law", "to_radians"]
+           "LAW_ANGLES", "ANGLES", "law_fields", "law_angles", "build_law", "to_radians"]
 
 #: The guidance-law parameters that are angles (rad inside; ``NAME_deg`` in degrees in files
 #: and on the command line): ALOS's and VFALOS's bound ``beta_max`` of the crab-angle
@@ -163,12 +166,15 @@ def to_radians(table, where, angles):
 
 
 def law_fields(name):
-    """The class of the law ``name`` and its parameters: ``(cls, {field: default})``."""
-    try:
-        cls = guidance.LAWS[str(name).lower()]
-    except KeyError:
-        raise ValueError(f"law {name!r} is not known; choose one of {sorted(guidance.LAWS)}") from None
+    """The class of the law ``name`` (a registered name or ``"package.module:ClassName"``)
+    and its parameters: ``(cls, {field: default})``."""
+    cls = guidance.law_class(name)
     return cls, {f.name: f.default for f in dataclasses.fields(cls)}
+
+
+def law_angles(cls):
+    """The parameters of a law class declared as angles (``param(..., unit="rad")``)."""
+    return frozenset(f.name for f in dataclasses.fields(cls) if f.metadata.get("unit") == "rad")
 
 
 def build_law(name, params, where="", base=None):
@@ -350,7 +356,13 @@ def load_scenario(name_or_file):
                 raise ValueError(f"{where}: [laws.{seen[key]}] and [laws.{name}] are the same law "
                                  "(names are case-insensitive); keep one")
             seen[key] = name
-            law = build_law(name, to_radians(_table(params, w), w, LAW_ANGLES), w)
+            params = dict(_table(params, w))
+            ref = params.pop("law", name)       # law = "package.module:ClassName" (a user's)
+            if not isinstance(ref, str):
+                raise ValueError(f"{w}: law={ref!r} must be a string, a registered law name or "
+                                 "'package.module:ClassName'")
+            cls, _ = law_fields(ref)
+            law = build_law(ref, to_radians(params, w, law_angles(cls)), w)
             law.check_path(scenario.path)
             laws[key] = law
     except (TypeError, ValueError) as e:

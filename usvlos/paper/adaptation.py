@@ -24,8 +24,7 @@ it, each one batch call of :func:`usvlos.simulate` per law:
 :func:`sinusoid_response`
     The same quantity measured in simulation: a cross-current component that varies as a
     sinusoid, the amplitude of ``y_e`` fitted at that frequency.
-:func:`step_change`, :func:`rotating_current`, :func:`gauss_markov`, :func:`circles`,
-:func:`strong_current`
+:func:`step_change`, :func:`rotating_current`, :func:`gauss_markov`, :func:`circles`, :func:`strong_current`
     The regimes: a step of current speed and direction, a slowly rotating current,
     Gauss-Markov currents over a range of correlation times, circles in a current (the crab
     angle varies at ``U / R``) and currents close to the strongest the vessel can take.

@@ -83,7 +83,7 @@ _Y0 = (2.0, 50.0, 200.0, 2.0, 50.0, 200.0)
 _CUR = (0.0, 0.0, 0.0, 0.3, 0.3, 0.3)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _nominal_line():
     return simulate(Kinematic(), _paths.Line((0.0, 0.0), (3000.0, 0.0)), _law(), duration=400.0,
                     columns=["e_v", "beta_hat", "u", "v", "y_e"],
@@ -91,7 +91,7 @@ def _nominal_line():
                     initial=dict(y=np.array(_Y0), psi=0.0), **_NOMINAL)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _nominal_circle(radius=10.0, current=0.0):
     circle = _paths.Circle(center=(0.0, 0.0), radius=radius, clockwise=True)
     return simulate(Kinematic(), circle, _law(), duration=400.0,
@@ -100,7 +100,7 @@ def _nominal_circle(radius=10.0, current=0.0):
                     initial=dict(x=radius + 5.0, y=0.0, psi=math.pi / 2, u=1.5), **_NOMINAL)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _adaptation_regimes():
     from usvlos.paper import adaptation as ad
     otter, kin = Otter(), Kinematic()
@@ -167,7 +167,7 @@ def stability_constant_nominal():
         f"{_NB02}, section '2. V along the nominal system' and 'The kappa-exponential envelope'")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _otter_square():
     square = _paths.Waypoints([(0, 0), (100, 0), (100, 100), (0, 100)], turn_radius=10.0)
     law = _law()
@@ -206,7 +206,7 @@ def stability_constant_otter():
         f"('The rise in two parts')")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _rotating_nominal(period=300.0, turns=3):
     duration = turns * period
     t = np.linspace(0.0, duration + 10.0, 4097)
@@ -284,7 +284,7 @@ def equilibrium():
         f"figures/vector_field_offset.pdf")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _otter_line():
     return simulate(Otter(), _paths.Line((0.0, 0.0), (1500.0, 0.0)),
                     VFALOS(delta=_DELTA, gamma=0.015, k=_K, r_min=_R_MIN), duration=400.0,
@@ -429,7 +429,7 @@ def accuracy_vs_vfilos(results=None):
         f"and sensor noise'")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _straight_comparison(results=None):
     tuned = _table("tuned_parameters.csv", results)
     base, _ = load_scenario("uturn")
@@ -530,7 +530,7 @@ def rejection_steps():
 _STRONG_SPEEDS = (1.7, 1.8, 2.3, 2.4, 2.5, 2.6)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _strong():
     from usvlos.paper import adaptation as ad
     _, limits = ad.strong_current(Otter(), speeds=_STRONG_SPEEDS,

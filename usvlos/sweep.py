@@ -73,6 +73,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from usvlos.control import default_controller
+from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
@@ -111,7 +112,7 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
     ----------
     scenario : Scenario
     law : str
-        Key of the law in :data:`usvlos.guidance.LAWS`.
+        Key of the law in :data:`usvlos.guidance.LAWS`, or ``"package.module:ClassName"``.
     fixed : dict
         Law parameters held constant (scalars).
     names : tuple of str
@@ -126,7 +127,7 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
     first_run : int
         Global index of the chunk's first run (for error messages).
     """
-    cls = LAWS[law]
+    cls = law_class(law)
     params = dict(fixed)
     for j, name in enumerate(names):
         params[name] = np.asarray(values[:, j], dtype=float)
@@ -148,19 +149,31 @@ def _run_chunk(scenario, law, fixed, names, values, seeds, t_start, eps, paralle
 
 def _resolve_law(law):
     if isinstance(law, str):
+        if ":" in law:                       # "package.module:ClassName"
+            return law, law_class(law)
         key = law.lower()
         if key not in LAWS:
-            raise ValueError(f"law={law!r} is not known; choose one of {sorted(LAWS)}")
+            raise ValueError(f"law={law!r} is not known; choose one of {sorted(LAWS)} or give "
+                             "'package.module:ClassName'")
         return key, LAWS[key]
     if isinstance(law, type) and issubclass(law, GuidanceLaw):
         for key, cls in LAWS.items():
             if cls is law:
                 return key, cls
-        raise ValueError(f"law={law!r} is not one of usvlos.guidance.LAWS "
-                         f"({sorted(LAWS)}); a sweep sends the law to its workers by name")
-    raise ValueError(f"law={law!r} must be the name of a law ({sorted(LAWS)}) or one of the "
-                     "law classes of usvlos.guidance (e.g. VFALOS); not an instance: give "
-                     "its constant parameters as fixed=dict(...)")
+        # an unregistered law class is sent to the chunks (and workers) by its import name
+        key = f"{law.__module__}:{law.__qualname__}"
+        try:
+            found = law_class(key)
+        except ValueError:
+            found = None
+        if found is not law:
+            raise ValueError(f"law={law!r} cannot be found again by its name {key!r} (a class "
+                             "defined inside a function?); declare it at the top level of a "
+                             "module or notebook, or register it: usvlos.guidance.register(cls)")
+        return key, law
+    raise ValueError(f"law={law!r} must be the name of a law ({sorted(LAWS)}), "
+                     "'package.module:ClassName' or a law class (e.g. VFALOS); not an "
+                     "instance: give its constant parameters as fixed=dict(...)")
 
 
 def _law_fields(cls):
@@ -640,7 +653,9 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     scenario : Scenario
         Everything held fixed; its entries must be scalars (no per-run arrays).
     law : str or law class
-        A name of :data:`usvlos.guidance.LAWS` (case-insensitive) or one of those classes.
+        A name of :data:`usvlos.guidance.LAWS` (case-insensitive), ``"package.module:ClassName"``
+        or a law class (registered or not; a user's law declared at the top level of a module
+        or notebook).
     grid : dict
         Law parameter -> 1-D sequence of values (finite, distinct). The full Cartesian
         product is run, in the order of the dict (first parameter slowest).

@@ -362,7 +362,7 @@ def _check_declaration(cls):
                                   f"{cls.name}: the law declares no heading(p, x, g)")
         if not inspect.isfunction(fn):
             raise LawCompileError(f"{cls.name}.{name} must be a plain function (a "
-                                  "@staticmethod), not {type(fn).__name__}")
+                                  f"@staticmethod), not {type(fn).__name__}")
         n = len(inspect.signature(fn).parameters)
         if n != 3:
             raise LawCompileError(f"{cls.name}.{name} takes {n} arguments; it must take "

@@ -46,7 +46,7 @@ import usvlos as ul
 from usvlos.simulate import METRIC_COLUMNS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_simulate import KW, PATH, STEPS, best_of  # noqa: E402
+from bench_simulate import KW, PATH, STEPS  # noqa: E402
 
 N = 1000
 MODULE = "usvlos_bench_user_laws"
@@ -171,7 +171,7 @@ def main(argv=None):
             "CurvatureLOS (user, module)": user.CurvatureLOS(delta=vf["delta"],
                                                              k_ff=rng.uniform(0.0, 1.0, N))}
     wall, cpu, results = {}, {}, {}
-    for name, law in laws.items():
+    for law in laws.values():
         ul.simulate(otter, PATH, law, columns=METRIC_COLUMNS, **KW)      # warm up
     # interleaved: each repeat times every law once, so a burst of other load hits them alike
     for _ in range(args.repeat):

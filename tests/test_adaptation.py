@@ -163,10 +163,10 @@ def test_default_figures_draw():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig = ad.regimes_figure()
+    fig = ad.regimes_figure(*ad.default_regimes())
     assert len(fig.axes) == 3 and all(len(ax.lines) == 2 for ax in fig.axes)
     plt.close(fig)
-    fig = ad.strong_current_figure()
+    fig = ad.strong_current_figure(ad.strong_current(ul.vessels.Otter(), ad.STRONG_SPEEDS)[0])
     assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 5        # 4 curves and the threshold
     plt.close(fig)
 

@@ -59,7 +59,7 @@ from usvlos.plotting import COLUMN, DOUBLE, small_texts  # noqa: E402
 
 def test_registry_names_known_experiments_and_figures():
     assert figures.FIGURES == tuple(figures.REGISTRY)
-    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 12
+    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 15
     for name, (fn, deps) in figures.REGISTRY.items():
         assert callable(fn) and all(d in figures.EXPERIMENTS for d in deps), name
     for name, (fn, deps) in figures.EXPERIMENTS.items():
@@ -120,9 +120,13 @@ def small_data():
     for m in ("rms_ye", "max_abs_ye", "overshoot", "settling_time", "effort_tau_r", "tv_n"):
         s4[m] = 1.0 + s4["delta"] * s4["gamma"] + s4["r_min"] / 10
     s4 = sf._with_bias(s4)
+    from usvlos.paper import adaptation as ada
     return {"turning_circles": figures.turning_circles(duration=40.0), "tuning": tuning,
             "paths": paths, "lake": lake, "envelopes": env, "kr_tables": {"uturn": kr},
-            "dg_tables": {"uturn": dg}, "sweep_4d": s4, "heading_lag": 18.0}
+            "dg_tables": {"uturn": dg}, "sweep_4d": s4, "heading_lag": 18.0,
+            "adaptation_linear": ada.linear_view()[:2],
+            "adaptation_regimes": ada.default_regimes(),
+            "adaptation_strong": ada.strong_current(ul.vessels.Otter(), (0.0, 1.0, 2.0))[0]}
 
 
 @pytest.mark.parametrize("name", figures.FIGURES)

@@ -195,8 +195,7 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             if speed_mode == SPEED_CONSTANT:
                 U_d = speed_params[i, 0]
             else:
-                chi_err = psim + beta_c - chi_d
-                chi_err = (chi_err + math.pi) % (2.0 * math.pi) - math.pi
+                chi_err = _ssa1(psim + beta_c - chi_d)
                 if speed_mode == SPEED_LENES:
                     U_d = _lenes_speed_law(ye, chi_err, speed_params[i, 0], speed_params[i, 1],
                                            speed_params[i, 2], speed_params[i, 3])
@@ -318,6 +317,24 @@ def run_serial(vessel_params, controller_params, segments, closed, path_length, 
                law_params, speed_mode, speed_params, initial_states, initial_s, current,
                disturbance, noise, dt, nsteps, steps_per_update, log_every, stop_at_end,
                log_index, log, store_log, metric_options, metrics, status):
+    """Run every run of a batch, one after the other (the caller shares batches over threads).
+
+    vessel_params : the vessel's ``params()``; controller_params : its controller vector
+    segments, closed, path_length : the path's segment table, closed flag and length (m)
+    back, ahead : the projection's search window behind and ahead, m
+    law_params : (N, n_params) the law's parameter matrix (``law.matrix(N)``)
+    speed_mode, speed_params : the speed law (constant / paper / Lenes) and its (N, 4) values
+    initial_states : (N, 8) ``[x, y, psi, u, v, r, n1, n2]``; initial_s : (N,) arc length to
+        start the projection from (NaN: the closest point)
+    current, disturbance, noise : (N, K, 2), (N, K, 3), (N, K, 3) tables on the guidance grid
+    dt, nsteps, steps_per_update, log_every : the step, the steps, the steps per guidance
+        update and per log row
+    stop_at_end : stop a run at the end of an open path
+    log_index, log, store_log : the log's column indices into the values, the (N, columns,
+        rows) log, and whether to write it
+    metric_options, metrics : ``[t_start - 1e-9 (or -inf), eps]`` and the (N, LOOP_METRICS)
+        output; status : (N, STATUS) output
+    """
     for i in range(initial_states.shape[0]):
         _run_one(i, vessel_params, controller_params, segments, closed, path_length, back,
                  ahead, law_params, speed_mode, speed_params, initial_states, initial_s,
@@ -337,7 +354,7 @@ from usvlos.control import N_CONTROLLER_STATE
 from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
 from usvlos.guidance.law import LawInputs as _Inputs
 from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES
-from usvlos.paths import _point_at, _project_global, _project_window
+from usvlos.paths import _point_at, _project_global, _project_window, _ssa1
 
 CACHE = {cache}
 {constants}

@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from usvlos._validate import check_finite, check_nonnegative, check_positive
+from usvlos.paths import _ssa1
 from usvlos.vessels import P_KNEG, P_KPOS, P_NMAX, P_NMIN, P_YP, Vessel3DOF, _crossflow
 
 __all__ = [
@@ -128,7 +129,8 @@ def linearize_sway_yaw(vessel, speed):
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> A, b = linearize_sway_yaw(Otter(), 1.5)
     >>> print(np.round(np.sort(np.linalg.eigvals(A).real), 3))
     [-2.396  0.359]
@@ -158,7 +160,8 @@ def nomoto(vessel, speed):
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> K, T = nomoto(Otter(), 1.5)
     >>> print(f"K = {K:.4f} rad/s/(N m), T = {T:.2f} s")
     K = -0.0292 rad/s/(N m), T = -3.37 s
@@ -176,7 +179,8 @@ def steady_turn_moment(vessel, speed, r):
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> print(f"{steady_turn_moment(Otter(), 1.848, 0.2718):.1f} N m")  # (100, 60) rad/s turn
     28.0 N m
     """
@@ -260,7 +264,8 @@ def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> c = design_autopilot(Otter())
     >>> print(f"k_psi={c.k_psi:.2f} kp_r={c.kp_r:.1f} ki_r={c.ki_r:.1f} kp_u={c.kp_u:.1f}")
     k_psi=0.50 kp_r=111.5 ki_r=55.8 kp_u=7.7
@@ -324,7 +329,8 @@ def allocate(vessel, tau_u, tau_r):
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> n1, n2, tu, tr = allocate(Otter(), 400.0, 30.0)   # too much thrust: surge gives way
     >>> print(f"n1={n1:.1f} n2={n2:.1f} tau_u={tu:.1f} tau_r={tr:.1f}")
     n1=103.9 n2=62.8 tau_u=163.4 tau_r=30.0
@@ -346,7 +352,8 @@ def analyze(vessel, params=None, speed=1.5, control_rate=10.0):
 
     Examples
     --------
-    >>> from usvlos.vessels import Otter
+    >>> from usvlos.paths import _ssa1
+from usvlos.vessels import Otter
     >>> a = analyze(Otter())
     >>> print(f"rate PM {a['rate_pm']:.0f} deg at {a['rate_wc']:.2f} rad/s, "
     ...       f"heading PM {a['heading_pm']:.0f} deg")
@@ -436,8 +443,7 @@ def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, r_turn, dt):
     ``r_turn = U kappa`` is the turn rate of the path under the vessel (used with
     ``turn_ff``). Returns (n1_cmd, n2_cmd, tau_u, tau_r, r_d).
     """
-    e = psi_d - psi
-    e = (e + math.pi) % (2.0 * math.pi) - math.pi
+    e = _ssa1(psi_d - psi)
     r_d = _clip(cp[C_KPSI] * e + cp[C_TURNFF] * r_turn, cp[C_RMAX])
     r_d = cs[2] + _clip(r_d - cs[2], cp[C_RACC] * dt)
     e_r = r_d - r

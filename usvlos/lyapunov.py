@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from usvlos._validate import check_finite, check_positive
+from usvlos.paths import ssa
 
 __all__ = [
     "crab_angle",
@@ -662,7 +663,7 @@ def junctions(result, run=0):
     kap = d["kappa"].to_numpy()
     k = np.flatnonzero(np.diff(kap) != 0.0) + 1
     psi_d = d["psi_d"].to_numpy()
-    dpsi = np.mod(psi_d[k] - psi_d[k - 1] + np.pi, 2.0 * np.pi) - np.pi
+    dpsi = ssa(psi_d[k] - psi_d[k - 1])
     return pd.DataFrame({
         "t": d["t"].to_numpy()[k],
         "s": d["s"].to_numpy()[k],

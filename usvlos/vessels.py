@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from usvlos._validate import check_finite, check_positive
+from usvlos.paths import _ssa1
 
 __all__ = [
     "VesselModel",
@@ -615,8 +616,7 @@ def _kinematic_yaw_rate_psi(p, psi, psi_d):
     """Yaw rate of the kinematic model: first-order heading loop, or 0 with perfect heading."""
     if p[P_TPSI] <= 0.0:
         return 0.0
-    d = psi_d - psi
-    d = (d + math.pi) % (2.0 * math.pi) - math.pi
+    d = _ssa1(psi_d - psi)
     r = d / p[P_TPSI]
     rmax = p[P_RMAX]
     return min(max(r, -rmax), rmax)

@@ -129,7 +129,7 @@ def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=
 
     Examples
     --------
-    >>> from dataclasses import fields
+    >>> from dataclasses import dataclass, fields
     >>> @dataclass(frozen=True, eq=False)
     ... class P(GuidanceLaw):
     ...     k: float = param(1.0, low=0.0, doc="gain, 1/m")

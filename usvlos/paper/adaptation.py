@@ -674,7 +674,7 @@ def _plt():
     return plt
 
 
-def bode_figure(curves=None, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
+def bode_figure(curves, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
                 title_format="Otter, {}: cross-current to $y_e$"):
     """Bode magnitude of the cross-current -> cross-track error transfer functions, one panel
     per operating point, with the simulated gains as markers.
@@ -683,8 +683,8 @@ def bode_figure(curves=None, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
     ----------
     curves : dict, optional
         ``{panel name: {label: TransferFunction}}`` (labels starting with "VFALOS" or "VFILOS"
-        take the law's colour; the second gain is drawn thinner). Default: :func:`linear_view`
-        of the Otter.
+        take the law's colour; the second gain is drawn thinner), e.g. from
+        :func:`linear_view`.
     checks : dict, optional
         ``{panel name: DataFrame}`` from :func:`sinusoid_response` (``law``, ``omega``,
         ``gain``), drawn as markers.
@@ -697,8 +697,6 @@ def bode_figure(curves=None, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
 
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if curves is None:
-        curves, checks, _ = linear_view()
     with style():
         fig, axes = plt.subplots(1, len(curves), figsize=(DOUBLE, 2.9), squeeze=False,
                                  sharey=True)
@@ -724,14 +722,14 @@ def bode_figure(curves=None, checks=None, omega=np.geomspace(1e-3, 2.0, 400),
     return fig
 
 
-def regimes_figure(results=None, runs=None, titles=None, t_window=None):
+def regimes_figure(results, runs=None, titles=None, t_window=None):
     """Cross-track error of both laws in a few cases, one panel each.
 
     Parameters
     ----------
-    results : list of dict, optional
-        ``{law: Result}`` per panel; default: :func:`default_regimes` (then the other
-        arguments come from it too).
+    results : list of dict
+        ``{law: Result}`` per panel, e.g. from :func:`default_regimes` (which gives all four
+        arguments).
     runs : list of int
         The run (batch entry) shown in each panel.
     titles : list of str
@@ -740,8 +738,6 @@ def regimes_figure(results=None, runs=None, titles=None, t_window=None):
     """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if results is None:
-        results, runs, titles, t_window = default_regimes()
     with style():
         fig, axes = plt.subplots(len(results), 1, figsize=(DOUBLE, 1.5 * len(results)),
                                  squeeze=False)
@@ -763,20 +759,17 @@ def regimes_figure(results=None, runs=None, titles=None, t_window=None):
 STRONG_SPEEDS = tuple(round(0.1 * i, 6) for i in range(27))      # 0 to 2.6 m/s
 
 
-def strong_current_figure(grid=None, threshold=1.0):
+def strong_current_figure(grid, threshold=1.0):
     """Largest |y_e| (after the transient) against the current speed, per direction and gain,
     both laws; the dotted line is the following threshold.
 
     Parameters
     ----------
-    grid : DataFrame, optional
-        From :func:`strong_current`; default: the Otter over :data:`STRONG_SPEEDS`.
+    grid : DataFrame
+        From :func:`strong_current`, e.g. of the Otter over :data:`STRONG_SPEEDS`.
     """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
-    if grid is None:
-        from usvlos.vessels import Otter
-        grid, _ = strong_current(Otter(), STRONG_SPEEDS)
     dirs = list(dict.fromkeys(grid["direction_deg"]))
     with style():
         fig, axes = plt.subplots(1, len(dirs), figsize=(DOUBLE, 2.4), squeeze=False, sharey=True)

@@ -46,7 +46,7 @@ STATUS = ("end_step", "fail_step", "rows", "law_step", "log_full")
 #: the metrics the loop accumulates as a run advances, in the order of its metrics array
 #: (those of :data:`usvlos.metrics.METRICS` but the time to complete, which is the status)
 LOOP_METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "overshoot",
-                "settling_time", "effort_tau_r", "tv_n")
+                "overshoot_approach", "overshoot_exit", "settling_time", "effort_tau_r", "tv_n")
 
 
 def log_columns(law_cls):
@@ -157,6 +157,11 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     m_beyond = False
     m_settle = np.nan
     m_pending = False
+    m_kprev = 0.0                      # curvature of the previous sample
+    m_phase = 0                        # 0: approach, 1: on a line after an arc, 2: other
+    m_xside = 0.0                      # -sign(kappa) of the arc left
+    m_app = 0.0
+    m_exit = 0.0
     status[i, ST_END] = -1
     status[i, ST_FAIL] = -1
     status[i, ST_LAW] = -1
@@ -241,11 +246,23 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             if row == 0:
                 m_side = 1.0 if ye > 0.0 else (-1.0 if ye < 0.0 else 0.0)
                 m_settle = t_now
+                m_kprev = kap
+            elif kap != m_kprev:               # a junction
+                if m_kprev != 0.0 and kap == 0.0:
+                    m_phase = 1
+                    m_xside = -1.0 if m_kprev > 0.0 else 1.0
+                else:
+                    m_phase = 2
+                m_kprev = kap
             far = -m_side * ye
             if far > 0.0:
                 m_beyond = True
                 if far > m_far:
                     m_far = far
+                if m_phase == 0 and far > m_app:
+                    m_app = far
+            if m_phase == 1 and m_xside * ye > m_exit:
+                m_exit = m_xside * ye
             if ay >= eps:
                 m_pending = True
             elif m_pending:
@@ -307,6 +324,8 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     metrics[i, M_rms_ye] = math.sqrt(m_ise / m_dur) if m_dur > 0.0 else np.nan
     metrics[i, M_max_abs_ye] = m_max if m_nwin > 0 else np.nan
     metrics[i, M_overshoot] = m_far if (m_side != 0.0 and m_beyond) else 0.0
+    metrics[i, M_overshoot_approach] = m_app if m_side != 0.0 else 0.0
+    metrics[i, M_overshoot_exit] = m_exit
     metrics[i, M_settling_time] = np.nan if m_pending else m_settle
     metrics[i, M_effort_tau_r] = m_eff
     metrics[i, M_tv_n] = m_tv

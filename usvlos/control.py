@@ -129,8 +129,7 @@ def linearize_sway_yaw(vessel, speed):
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> A, b = linearize_sway_yaw(Otter(), 1.5)
     >>> print(np.round(np.sort(np.linalg.eigvals(A).real), 3))
     [-2.396  0.359]
@@ -160,8 +159,7 @@ def nomoto(vessel, speed):
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> K, T = nomoto(Otter(), 1.5)
     >>> print(f"K = {K:.4f} rad/s/(N m), T = {T:.2f} s")
     K = -0.0292 rad/s/(N m), T = -3.37 s
@@ -179,8 +177,7 @@ def steady_turn_moment(vessel, speed, r):
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> print(f"{steady_turn_moment(Otter(), 1.848, 0.2718):.1f} N m")  # (100, 60) rad/s turn
     28.0 N m
     """
@@ -264,8 +261,7 @@ def design_autopilot(vessel, speed=1.5, rate_bandwidth=2.0, integral_ratio=0.25,
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> c = design_autopilot(Otter())
     >>> print(f"k_psi={c.k_psi:.2f} kp_r={c.kp_r:.1f} ki_r={c.ki_r:.1f} kp_u={c.kp_u:.1f}")
     k_psi=0.50 kp_r=111.5 ki_r=55.8 kp_u=7.7
@@ -329,8 +325,7 @@ def allocate(vessel, tau_u, tau_r):
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> n1, n2, tu, tr = allocate(Otter(), 400.0, 30.0)   # too much thrust: surge gives way
     >>> print(f"n1={n1:.1f} n2={n2:.1f} tau_u={tu:.1f} tau_r={tr:.1f}")
     n1=103.9 n2=62.8 tau_u=163.4 tau_r=30.0
@@ -352,8 +347,7 @@ def analyze(vessel, params=None, speed=1.5, control_rate=10.0):
 
     Examples
     --------
-    >>> from usvlos.paths import _ssa1
-from usvlos.vessels import Otter
+    >>> from usvlos.vessels import Otter
     >>> a = analyze(Otter())
     >>> print(f"rate PM {a['rate_pm']:.0f} deg at {a['rate_wc']:.2f} rad/s, "
     ...       f"heading PM {a['heading_pm']:.0f} deg")

@@ -12,10 +12,12 @@ import numbers
 import numpy as np
 import pandas as pd
 
-__all__ = ["compute", "check_options", "iae", "ise", "itae", "rms", "overshoot", "settling_time",
+__all__ = ["compute", "check_options", "iae", "ise", "itae", "rms", "overshoot", "overshoot_split",
+           "settling_time",
            "total_variation", "METRICS"]
 
 METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "overshoot",
+           "overshoot_approach", "overshoot_exit",
            "settling_time", "effort_tau_r", "tv_n", "time_to_complete")
 
 
@@ -162,6 +164,48 @@ def overshoot(y):
     return np.where((side != 0) & beyond.any(axis=1), ex, 0.0)
 
 
+def overshoot_split(y, kappa):
+    """The overshoot split in two: on the approach, and on leaving the arcs.
+
+    A junction is a sample where the logged curvature changes. ``overshoot_approach`` is
+    :func:`overshoot` taken over the samples before the first junction (the approach to the
+    first segment). ``overshoot_exit`` is the largest excursion to the outside of a turn
+    while the vessel is on a straight segment that follows an arc: after a junction from
+    ``kappa_prev != 0`` to ``kappa = 0``, until the next junction, ``max(-sign(kappa_prev)
+    y_e)`` (outside of a starboard turn is port, ``y_e < 0``); 0 where there is none.
+
+    Examples
+    --------
+    >>> y = np.array([[3.0, -0.5, 0.2, 0.1, -0.8, 0.3]])
+    >>> k = np.array([[0.0, 0.0, 0.1, 0.1, 0.0, 0.0]])   # line, starboard arc, line
+    >>> a, e = overshoot_split(y, k)
+    >>> print(a[0], e[0])
+    0.5 0.8
+    """
+    y = np.asarray(y, dtype=float)
+    kappa = np.asarray(kappa, dtype=float)
+    if kappa.shape != y.shape:
+        raise ValueError(f"kappa has shape {kappa.shape} and y_e has shape {y.shape}; they "
+                         "must be the same (N, T)")
+    n, T = y.shape
+    valid = np.isfinite(y) & np.isfinite(kappa)
+    junction = np.zeros_like(valid)
+    junction[:, 1:] = (kappa[:, 1:] != kappa[:, :-1]) & valid[:, 1:]
+    approach = valid & (np.cumsum(junction, axis=1) == 0)
+    approach_y = np.where(approach, y, np.nan)
+    first = np.where(valid[:, 0], y[:, 0], 0.0)[:, None]
+    a = overshoot(np.concatenate([first, approach_y[:, 1:]], axis=1) if T else approach_y)
+    # the last junction at or before each sample, and the curvature it came from
+    k_idx = np.maximum.accumulate(np.where(junction, np.arange(T)[None, :], 0), axis=1)
+    rows = np.arange(n)[:, None]
+    k_from = kappa[rows, np.maximum(k_idx - 1, 0)]
+    k_to = kappa[rows, k_idx]
+    exiting = valid & (k_idx >= 1) & (k_to == 0.0) & (k_from != 0.0)
+    far = -np.sign(k_from) * y
+    e = np.where(exiting & (far > 0), far, 0.0).max(axis=1) if T else np.zeros(n)
+    return a, e
+
+
 def settling_time(t, y, eps):
     """First time after which ``|y| < eps`` for the rest of the run (NaN if never).
 
@@ -196,7 +240,8 @@ def total_variation(x, t=None, t_start=None):
     return np.sum(np.where(m, d, 0.0), axis=-1)
 
 
-def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=None):
+def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=None,
+            kappa=None):
     """All metrics per run as a DataFrame (columns :data:`METRICS`).
 
     The integrals are those of :func:`iae`, :func:`ise`, :func:`itae` and :func:`rms`,
@@ -219,6 +264,8 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
         Settling band, m (> 0).
     end_time : ndarray, optional
         Time each run completed the path (NaN: it did not).
+    kappa : ndarray, optional
+        Path curvature at the samples, for :func:`overshoot_split` (NaN without it).
 
     Examples
     --------
@@ -245,6 +292,10 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
     out["max_abs_ye"] = np.where(m.any(axis=-1), np.max(np.where(m, ay, -np.inf), axis=-1),
                                  np.nan)
     out["overshoot"] = overshoot(y)
+    if kappa is not None:
+        out["overshoot_approach"], out["overshoot_exit"] = overshoot_split(y, kappa)
+    else:
+        out["overshoot_approach"] = out["overshoot_exit"] = np.full(n, np.nan)
     out["settling_time"] = settling_time(t, y, eps)
     if tau_r is not None:
         out["effort_tau_r"] = (w * np.where(m, np.abs(np.nan_to_num(tau_r)), 0.0)).sum(axis=-1)

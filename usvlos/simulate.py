@@ -39,7 +39,7 @@ from usvlos.scenario import Scenario
 __all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METRIC_COLUMNS"]
 
 #: the columns the metrics need (what a sweep logs)
-METRIC_COLUMNS = ("t", "s", "y_e", "tau_r", "n1_cmd", "n2_cmd")
+METRIC_COLUMNS = ("t", "s", "y_e", "kappa", "tau_r", "n1_cmd", "n2_cmd")
 _ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW, _ST_LOG = (
     STATUS.index(c) for c in ("end_step", "fail_step", "rows", "law_step", "log_full"))
 
@@ -465,4 +465,5 @@ class Result:
             raise ValueError(f"metrics need the logged columns {need}")
         return _metrics.compute(self["t"], self["y_e"], tau_r=self["tau_r"],
                                 n_cmd=(self["n1_cmd"], self["n2_cmd"]),
-                                t_start=t_start, eps=eps, end_time=self.end_time)
+                                t_start=t_start, eps=eps, end_time=self.end_time,
+                                kappa=self["kappa"])

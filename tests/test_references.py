@@ -165,7 +165,7 @@ def test_scanner_finds_what_it_must():
     text = {
         "usvlos/m.py": ["see docs/theory.md section 3 and README.md",
                         "see " + "EQUATIONS" + ".md section 3",
-                        "the sheet at ../" + "shared/reference/x.tex",
+                        "the sheet at ../" + "shared/" + "reference/x.tex",
                         "read docs/missing.md, data/results/gone.csv and docs/*.rst",
                         "files in usvlos/data/*.toml; https://example.org/docs/x.md is a URL",
                         "DESIGN.md says so"],

@@ -30,7 +30,7 @@ from numba.core import types as _nbtypes
 from numba.extending import overload
 
 from usvlos import _jit_cache
-from usvlos.guidance.law import GuidanceLaw
+from usvlos.guidance.law import GuidanceLaw, heading_outputs, rate_tuple
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "log_columns", "engine", "resolve",
            "LawCompileError"]
@@ -58,14 +58,7 @@ class LawCompileError(ValueError):
     """A guidance law's declared functions could not be compiled into the loop."""
 
 
-def _heading_outputs(h, y_e):
-    """``heading``'s result as ``(psi_d, chi_d, e_v)``: a float h means ``(h, h, y_e)``."""
-    if isinstance(h, tuple):
-        return h[0], h[1], h[2]
-    return h, h, y_e
-
-
-@overload(_heading_outputs)
+@overload(heading_outputs)
 def _heading_outputs_nb(h, y_e):
     if isinstance(h, _nbtypes.Number):
         return lambda h, y_e: (float(h), float(h), y_e)
@@ -75,11 +68,7 @@ def _heading_outputs_nb(h, y_e):
         f"heading must return a float psi_d or a tuple (psi_d, chi_d, e_v); it returns {h}")
 
 
-def _rate_tuple(r):
-    return r if isinstance(r, tuple) else (r,)
-
-
-@overload(_rate_tuple)
+@overload(rate_tuple)
 def _rate_tuple_nb(r):
     if isinstance(r, _nbtypes.Number):
         return lambda r: (float(r),)
@@ -368,7 +357,8 @@ import math
 import numba
 import numpy as np
 
-from usvlos._engine import _heading_outputs, _rate_tuple
+from usvlos.guidance.law import heading_outputs as _heading_outputs
+from usvlos.guidance.law import rate_tuple as _rate_tuple
 from usvlos.control import N_CONTROLLER_STATE
 from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
 from usvlos.guidance.law import LawInputs as _Inputs

@@ -65,7 +65,7 @@ import numpy as np
 from usvlos._validate import as_batch
 
 __all__ = ["GuidanceLaw", "LawInputs", "LawState", "param", "register", "LAWS", "make_law",
-           "law_class"]
+           "law_class", "heading_outputs", "rate_tuple"]
 
 
 class LawInputs(NamedTuple):
@@ -316,14 +316,33 @@ def parameter_record(law, row):
                     for n, v in zip(type(law).parameter_names(), row)])
 
 
-def _as_outputs(h, y_e):
-    """``heading``'s result as ``(psi_d, chi_d, e_v)`` (Python form of the engine's helper)."""
+def heading_outputs(h, y_e):
+    """``heading``'s result as ``(psi_d, chi_d, e_v)``: a float ``h`` means ``(h, h, y_e)``.
+
+    The simulator compiles the same rule (:mod:`usvlos._engine` overloads this function).
+
+    Examples
+    --------
+    >>> heading_outputs(0.5, 2.0), heading_outputs((0.5, 0.4, 1.0), 2.0)
+    ((0.5, 0.5, 2.0), (0.5, 0.4, 1.0))
+    """
     if isinstance(h, tuple):
         if len(h) != 3:
             raise ValueError(f"heading returned a tuple of {len(h)}; return psi_d or "
                              "(psi_d, chi_d, e_v)")
         return float(h[0]), float(h[1]), float(h[2])
     return float(h), float(h), float(y_e)
+
+
+def rate_tuple(r):
+    """``rates``' result as a tuple (a float for a single state).
+
+    Examples
+    --------
+    >>> rate_tuple(0.1), rate_tuple((0.1, 0.2))
+    ((0.1,), (0.1, 0.2))
+    """
+    return tuple(float(v) for v in r) if isinstance(r, tuple) else (float(r),)
 
 
 class LawState:
@@ -376,11 +395,10 @@ class LawState:
         g = LawInputs(float(t), float(gamma_p), float(y_e), float(kappa), float(s), float(U),
                       float(beta_c), float(x), float(y), float(x_p), float(y_p), float(dt))
         xs = self._States(*self._x)
-        psi_d, self.chi_d, self.e_v = _as_outputs(cls.heading(self._p, xs, g), g.y_e)
+        psi_d, self.chi_d, self.e_v = heading_outputs(cls.heading(self._p, xs, g), g.y_e)
         if cls.states:
-            r = cls.rates(self._p, xs, g)
-            r = r if isinstance(r, tuple) else (r,)
-            self._x = [min(max(v + g.dt * float(rj), lo), hi)
+            r = rate_tuple(cls.rates(self._p, xs, g))
+            self._x = [min(max(v + g.dt * rj, lo), hi)
                        for v, rj, (lo, hi) in zip(self._x, r, self._limits)]
         return psi_d
 

@@ -240,7 +240,7 @@ class Objective:
         t_end = np.where(np.isfinite(end), end, res.scenario.duration)
         window = np.maximum(t_end - self.t_start, 1e-9)
         J = m["rms_ye"].to_numpy() + self.effort_weight * m["effort_tau_r"].to_numpy() / window
-        bad = ~np.isfinite(J) | (res.status[:, 1] >= 0)
+        bad = ~np.isfinite(J) | res.failed
         if self.require_complete:
             bad |= ~np.isfinite(end)
         return np.where(bad, np.inf, J)
@@ -882,7 +882,7 @@ def robustness_envelope(scenario, law, directions, speeds, threshold=1.0, t_star
     iw = np.argmax(late, axis=1)
     rows = np.arange(late.shape[0])
     worst = np.maximum(late[rows, iw], 0.0)
-    completed = np.isfinite(res.end_time) & (res.status[:, 1] < 0)
+    completed = np.isfinite(res.end_time) & ~res.failed
     ok = (worst < threshold) & completed
     okg = ok.reshape(D.shape)
     n_ok = np.cumprod(okg, axis=1).astype(bool).sum(axis=1)

@@ -111,6 +111,19 @@ def test_closed_form_crossflow_equals_the_strip_sum(otter):
                                                        * otter.length * 21 / 20)
 
 
+
+@pytest.mark.parametrize("v, r", [(-0.1, 1e-19), (0.1, -1e-19), (-0.1, 1e-21), (0.3, 1e-300),
+                                  (-0.3, -5e-324), (0.0, 1e-200), (-0.2, 0.0), (0.2, 0.0)])
+def test_crossflow_keeps_its_sign_at_a_tiny_yaw_rate(otter, v, r):
+    # |a / b| beyond the int64 range: the strip index was converted before it was clamped,
+    # the conversion overflowed and the sway drag pushed the hull instead of resisting
+    from usvlos.vessels import _crossflow, _crossflow_strips
+    p = otter.params()
+    a = np.array(_crossflow(p, v, r))
+    b = np.array(_crossflow_strips(p, v, r))
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))
+    assert np.sign(a[0]) == -np.sign(v)
+
 def _fossen_reference(vessel, state, n_cmd, current, tau_d):
     """Fossen's 3-DOF model written out in matrices with numpy, for comparison with the
     kernel: ``M nu_r' = tau - C(nu_r) nu_r - D(nu_r) nu_r`` in the relative velocity, plus

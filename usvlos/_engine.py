@@ -79,7 +79,7 @@ def _rate_tuple_nb(r):
 
 # The loop. Lines '#@NAME' are replaced by the generated code of the law (same indentation).
 _TEMPLATE = '''
-@numba.njit(cache=CACHE, error_model="numpy")
+@numba.njit(cache=CACHE, error_model="numpy", inline="always")
 def _rk4(vp, s, n1c, n2c, cn, ce, d0, d1, d2, psi_d, h):
     """One classical Runge-Kutta step of the vessel state ``s`` (in place), inputs held."""
     psi, u, v, r, n1, n2 = s[2], s[3], s[4], s[5], s[6], s[7]
@@ -155,10 +155,13 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
     status[i, ST_FAIL] = -1
     status[i, ST_LAW] = -1
     status[i, ST_LOG] = 0
+    # counters instead of k // spg, k % spg and k % log_every (integer division is slow)
+    g = 0                              # the guidance update step k belongs to
+    kg = 0                             # steps since that update
+    kl = 0                             # steps since the last log row
     for k in range(nsteps + 1):
         done = False
-        if k % spg == 0:
-            g = k // spg
+        if kg == 0:
             gn = g if g < kn else kn - 1
             xm = s[0] + noise[i, gn, 0]
             ym = s[1] + noise[i, gn, 1]
@@ -200,7 +203,7 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             n1c, n2c, tau_u, tau_r, r_d = _vessel_actuate(vp, cp, cs, s, psi_d, U_d, psim,
                                                           U * kap, current[i, gi, 0],
                                                           current[i, gi, 1], tg)
-        if k % log_every == 0 or done:
+        if kl == 0 or done:
             vals[C_t] = k * dt
             for j in range(8):
                 vals[C_x + j] = s[j]
@@ -285,10 +288,9 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
         if k == nsteps:
             break
         # environment at the start of the step, held over the step
-        g = k // spg
         gi = g if g < kc else kc - 1
         if kc > 1 and g + 1 < kc:
-            w = (k - g * spg) / spg
+            w = kg / spg
             cn = (1.0 - w) * current[i, gi, 0] + w * current[i, gi + 1, 0]
             ce = (1.0 - w) * current[i, gi, 1] + w * current[i, gi + 1, 1]
         else:
@@ -305,6 +307,13 @@ def _run_one(i, vessel_params, controller_params, segments, closed, path_length,
             status[i, ST_FAIL] = k + 1
             break
         _vessel_after_step(vp, s, psi_d, cn, ce)
+        kg += 1
+        if kg == spg:
+            kg = 0
+            g += 1
+        kl += 1
+        if kl == log_every:
+            kl = 0
     status[i, ST_ROWS] = row
     metrics[i, M_iae] = m_iae
     metrics[i, M_ise] = m_ise

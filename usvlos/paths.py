@@ -143,10 +143,19 @@ def ssa(angle):
     return r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _ssa1(a):
-    """Scalar ssa for njit code."""
-    r = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
+    """Scalar ssa for njit code (the same numbers as :func:`ssa`).
+
+    An angle already in ``[-pi, pi)`` skips the floating-point remainder (``np.mod`` of a
+    value in ``[0, 2 pi)`` is that value, so the result is the same to the bit); the
+    remainder is the slowest operation of a guidance update and most angles need none.
+    """
+    y = a + np.pi
+    if y >= 0.0 and y < 2.0 * np.pi:
+        r = y - np.pi
+    else:
+        r = np.mod(y, 2.0 * np.pi) - np.pi
     if r >= np.pi:
         r = -np.pi
     return r

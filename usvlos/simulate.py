@@ -299,7 +299,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         LOG[full, :, :more.shape[2]] = more[:, :, :LOG.shape[2]]
         full = full[status[full, _ST_LOG] > 0]
     used = int(status[:, _ST_ROWS].max()) if n else 0
-    table = pd.DataFrame({name: metrics[:, j] for j, name in enumerate(LOOP_METRICS)})
+    table = pd.DataFrame(metrics, columns=list(LOOP_METRICS), copy=False)
     res = Result(scenario=scenario, law=law, columns=cols,
                  log=LOG[:, :, :used] if log else None, status=status,
                  loop_metrics=table, metric_options=(t_start, float(eps)))
@@ -404,10 +404,11 @@ class Result:
         if self._df is None:
             rows = self.status[:, _ST_ROWS]
             mask = np.arange(self.log.shape[2])[None, :] < rows[:, None]
-            data = {"run": np.repeat(np.arange(self.n_runs), rows)}
-            for j, c in enumerate(self.columns):
-                data[c] = self.log[:, j, :][mask]
-            self._df = pd.DataFrame(data)
+            # one (rows, columns) block taken in one indexing, not a copy per column
+            block = self.log.transpose(0, 2, 1)[mask]
+            df = pd.DataFrame(block, columns=list(self.columns), copy=False)
+            df.insert(0, "run", np.repeat(np.arange(self.n_runs), rows))
+            self._df = df
         return self._df
 
     def run(self, i):

@@ -452,12 +452,12 @@ class Kinematic(VesselModel):
 # ----------------------------------------------------------------------------------------
 # Kernels (numba). Everything below takes flat arrays and floats only.
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _thrust(n, k_pos, k_neg):
-    """Propeller thrust k n|n| with k_pos for n > 0 and k_neg otherwise."""
-    if n > 0.0:
-        return k_pos * n * n
-    return -k_neg * n * n
+    """Propeller thrust k n|n| with k_pos for n > 0 and k_neg otherwise (branch-free: a
+    select, which the compiler keeps out of the branch predictor)."""
+    k = k_pos if n > 0.0 else -k_neg
+    return k * n * n
 
 
 def thrust(vessel, n):
@@ -507,7 +507,7 @@ def _crossflow_strips(p, vr, r):
     return p[P_CF] * Y, p[P_CF] * N
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _power_sums(m):
     """sum_{j=0}^{m-1} j^k for k = 0..3."""
     s1 = m * (m - 1) / 2.0
@@ -515,27 +515,31 @@ def _power_sums(m):
     return float(m), s1, s2, s1 * s1
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _strip_sums(a, b, x0, h, j0, j1):
-    """sum over j in [j0, j1) of w^2 and x w^2 with w = a + b j, x = x0 + h j."""
-    if j1 <= j0:
-        return 0.0, 0.0
+    """sum over j in [j0, j1) of w^2 and x w^2 with w = a + b j, x = x0 + h j (0 if empty)."""
     A0, A1, A2, A3 = _power_sums(j1)
     B0, B1, B2, B3 = _power_sums(j0)
     S0, S1, S2, S3 = A0 - B0, A1 - B1, A2 - B2, A3 - B3
     w2 = a * a * S0 + 2.0 * a * b * S1 + b * b * S2
     xw2 = (x0 * a * a * S0 + (2.0 * x0 * a * b + h * a * a) * S1
            + (x0 * b * b + 2.0 * a * b * h) * S2 + h * b * b * S3)
-    return w2, xw2
+    some = j1 > j0
+    return (w2 if some else 0.0), (xw2 if some else 0.0)
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _crossflow(p, vr, r):
     """Cross-flow drag, the same strip sum as :func:`_crossflow_strips` in closed form.
 
-    ``w_j = a + b j`` changes sign at most once along the hull, so the sum splits into two
-    runs of constant sign, each a polynomial in ``j`` summed with Faulhaber's formulas: about
-    30 operations instead of a loop over the strips (the simulator's hottest function).
+    ``w_j = a + b j`` changes sign at most once along the hull, at strip ``js``: the strips
+    below it have one sign (negative if ``b >= 0``) and those from it on the other, so the sum
+    splits into two runs, each a polynomial in ``j`` summed with Faulhaber's formulas: about
+    30 operations instead of a loop over the strips (the simulator's hottest function). The
+    code has no branches (selects only): the sign of ``r`` changes often along a run and a
+    mispredicted branch here cost more than the arithmetic. ``js`` is clamped to ``[0, n+1]``
+    as a float before it becomes an integer, so a tiny ``r`` (``|a / b|`` beyond the integer
+    range) cannot overflow the conversion and flip the drag's sign.
     """
     n = int(p[P_NSTRIP])
     L = p[P_L]
@@ -544,25 +548,24 @@ def _crossflow(p, vr, r):
     a = vr + x0 * r
     b = h * r
     m = n + 1
-    if b > 0.0:
-        js = min(max(int(math.ceil(-a / b)), 0), m)       # w >= 0 from js on
-        neg_w2, neg_xw2 = _strip_sums(a, b, x0, h, 0, js)
-        pos_w2, pos_xw2 = _strip_sums(a, b, x0, h, js, m)
-    elif b < 0.0:
-        js = min(max(int(math.floor(-a / b)) + 1, 0), m)  # w >= 0 below js
-        pos_w2, pos_xw2 = _strip_sums(a, b, x0, h, 0, js)
-        neg_w2, neg_xw2 = _strip_sums(a, b, x0, h, js, m)
-    else:
-        w2, xw2 = _strip_sums(a, b, x0, h, 0, m)
-        if a >= 0.0:
-            pos_w2, pos_xw2, neg_w2, neg_xw2 = w2, xw2, 0.0, 0.0
-        else:
-            pos_w2, pos_xw2, neg_w2, neg_xw2 = 0.0, 0.0, w2, xw2
+    mf = float(m)
+    q = -a / b
+    j_up = min(max(np.ceil(q), 0.0), mf)            # b > 0: w >= 0 from j_up on
+    j_down = min(max(np.floor(q) + 1.0, 0.0), mf)   # b < 0: w >= 0 below j_down
+    j_flat = 0.0 if a >= 0.0 else mf                # b = 0: one sign, that of a
+    js = int(j_up if b > 0.0 else (j_down if b < 0.0 else j_flat))
+    lo_w2, lo_xw2 = _strip_sums(a, b, x0, h, 0, js)
+    up_w2, up_xw2 = _strip_sums(a, b, x0, h, js, m)
+    rising = b >= 0.0
+    pos_w2 = up_w2 if rising else lo_w2
+    neg_w2 = lo_w2 if rising else up_w2
+    pos_xw2 = up_xw2 if rising else lo_xw2
+    neg_xw2 = lo_xw2 if rising else up_xw2
     c = p[P_CF]
     return -c * (pos_w2 - neg_w2), -c * (pos_xw2 - neg_xw2)
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r):
     """d/dt of [x, y, psi, u, v, r, n1, n2] for the 3-DOF model (``docs/theory.md`` section 2).
 
@@ -640,7 +643,7 @@ def _kinematic_outputs(p, s, psi_d, cn, ce):
     s[5] = _kinematic_yaw_rate_psi(p, s[2], psi_d)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _f3dof_model(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
     """The 3-DOF model's ``derivatives`` kernel (:class:`VesselModel`): :func:`_f3dof`."""
     return _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r)
@@ -652,7 +655,7 @@ def _no_after_step(p, s, psi_d, cn, ce):
     return
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _kinematic_derivatives(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
     """The kinematic model's ``derivatives`` kernel: (x, y, psi) move, the propeller speeds
     ``u1 = n1``, ``u2 = n2`` are held, ``u, v, r`` are outputs (see :func:`_kinematic_outputs`)."""

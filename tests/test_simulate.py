@@ -116,6 +116,24 @@ def test_batch_equals_runs_one_by_one(otter, current30):
     assert list(m["run"]) == [0, 1, 2] and list(m["k"]) == list(ks)
 
 
+
+def test_a_run_does_not_depend_on_its_block(otter, current30):
+    # the loop advances BLOCK runs side by side with a vectorised RK4 step: a run gives the
+    # same bits wherever it sits (vector body, remainder lanes, a later block) and whatever
+    # its neighbours do (runs that reach the end of the path early leave idle lanes)
+    from usvlos._engine import BLOCK
+    n = BLOCK + 6
+    path = ul.paths.Waypoints([(0, 0), (80, 0), (80, 80)], turn_radius=10.0)
+    k = np.linspace(0.1, 1.0, n)
+    y0 = np.linspace(-20.0, 20.0, n)
+    kw = dict(duration=150.0, speed=1.5, current=current30)
+    batch = ul.simulate(otter, path, g.VFALOS(k=k), initial=dict(y=y0), **kw)
+    ends = batch.status[:, 0]
+    assert (ends > 0).sum() > 2 and len(set(ends.tolist())) > 2   # runs end at other steps
+    for i in (0, 5, 17, BLOCK - 1, BLOCK, n - 1):
+        one = ul.simulate(otter, path, g.VFALOS(k=k[i]), initial=dict(y=y0[i]), **kw)
+        np.testing.assert_array_equal(batch.run(i).to_numpy(), one.run(0).to_numpy())
+
 def test_same_seed_same_numbers_other_seed_other_numbers(otter):
     kw = dict(duration=60.0, speed=1.5, noise=ul.SensorNoise(0.5, 0.02),
               current=ul.Current(0.2, 1.0, speed_std=0.05, direction_std=0.2))

@@ -384,14 +384,14 @@ def analyze(vessel, params=None, speed=1.5, control_rate=10.0):
 # ----------------------------------------------------------------------------------------
 # Kernels
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _shaft(f, k_pos, k_neg):
     if f > 0.0:
         return math.sqrt(f / k_pos)
     return -math.sqrt(-f / k_neg)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _allocate(vp, tau_u, tau_r):
     """Steering-priority allocation. Returns (n1, n2, tau_u, tau_r, sat_u, sat_r)."""
     k_pos = vp[P_KPOS]
@@ -425,12 +425,12 @@ def _allocate(vp, tau_u, tau_r):
     return n1, n2, 2.0 * c, 2.0 * half_a * d, sat_u, sat_r
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _clip(x, lim):
     return min(max(x, -lim), lim)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, r_turn, dt):
     """One update of the autopilot. Updates the controller state ``cs`` in place.
 
@@ -457,7 +457,7 @@ def _controller_step(cp, vp, cs, psi_d, U_d, psi, r, u, r_turn, dt):
     return n1, n2, tu, tr, r_d
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def autopilot_kernel(vp, cp, cs, s, psi_d, U_d, psi_m, r_turn, cn, ce, dt):
     """The actuation kernel of a 3-DOF vessel (:class:`usvlos.vessels.VesselModel`): the
     autopilot step on the measured heading and the true yaw rate and surge speed."""

@@ -246,6 +246,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     smode, SP = _speed_arrays(scenario, n)
     vessel = scenario.vessel
     cp = vessel.controller_vector(scenario.controller)
+    vp = tuple(float(v) for v in vessel.params())   # a tuple: its entries are constants
     path = scenario.path
     LP = law.matrix(n)
     options = np.array([-np.inf if t_start is None else float(t_start) - 1e-9, float(eps)])
@@ -260,7 +261,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         buf = np.full((m, len(cols), capacity if log else 0), np.nan)
         st = np.zeros((m, len(STATUS)), dtype=np.int64)
         me = np.full((m, len(LOOP_METRICS)), np.nan)
-        loop.run_serial(vessel.params(), cp, path.segments, bool(path.closed),
+        loop.run_serial(vp, cp, path.segments, bool(path.closed),
                         float(path.length), back, ahead, LP[idx], smode, SP[idx], X0[idx],
                         S0[idx], cur[idx], dist[idx], noise[idx], float(scenario.dt), nsteps,
                         spg, log_every, bool(scenario.stop_at_end), col_idx, buf, bool(log),

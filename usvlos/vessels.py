@@ -95,7 +95,8 @@ class VesselModel:
       psi_d) -> d/dt [x, y, psi, u, v, r, n1, n2]``, integrated by the loop's RK4 with the
       inputs held over the step;
     - ``after_step`` (a numba kernel) ``(p, state, psi_d, current_n, current_e)``: refreshes
-      derived entries of the state after a step (nothing for a dynamic model);
+      derived entries of the state after a step, or None when nothing is derived (a dynamic
+      model); the loop then needs to visit a run only at its guidance and log steps;
     - ``actuation``: ``"module:kernel"``, the kernel that turns the guidance into actuator
       commands at each guidance update,
       ``(p, controller_params, controller_state, state, psi_d, U_d, psi_measured, r_turn,
@@ -452,6 +453,37 @@ class Kinematic(VesselModel):
 # ----------------------------------------------------------------------------------------
 # Kernels (numba). Everything below takes flat arrays and floats only.
 
+# cos and sin without a library call, so that a loop over runs can be vectorised: the
+# argument is reduced by multiples of pi/2 (Cody and Waite: pi/2 in three parts, the first two
+# with 33 significant bits, so that q * part is exact for |q| < 2**20, i.e. |x| < 1.6e6 rad),
+# then fdlibm's minimax polynomials (__kernel_sin, __kernel_cos) on [-pi/4, pi/4]; within a
+# few units in the last place of the C library's values.
+_PIO2_1 = 1.57079632673412561417e+00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624879595063154e-21
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _sincos(x):
+    """``(cos x, sin x)`` from polynomials, branch-free (see the comment above)."""
+    q = np.floor(x * 0.63661977236758134308 + 0.5)      # nearest multiple of pi/2
+    r = ((x - q * _PIO2_1) - q * _PIO2_2) - q * _PIO2_3
+    z = r * r
+    sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    cs = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    m = q - 4.0 * np.floor(0.25 * q)                    # quadrant 0..3
+    odd = (m == 1.0) or (m == 3.0)
+    s0 = cs if odd else sn
+    c0 = sn if odd else cs
+    s1 = -s0 if m >= 2.0 else s0
+    c1 = -c0 if (m == 1.0 or m == 2.0) else c0
+    return c1, s1
+
+
 @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
 def _thrust(n, k_pos, k_neg):
     """Propeller thrust k n|n| with k_pos for n > 0 and k_neg otherwise (branch-free: a
@@ -571,8 +603,7 @@ def _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r):
 
     Scalars in, a tuple out (keeps the RK4 stages in registers).
     """
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
+    cpsi, spsi = _sincos(psi)
     # current in body axes and its body-frame derivative (irrotational, constant in NED)
     uc = cn * cpsi + ce * spsi
     vc = -cn * spsi + ce * cpsi
@@ -649,12 +680,6 @@ def _f3dof_model(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, ps
     return _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r)
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _no_after_step(p, s, psi_d, cn, ce):
-    """A dynamic model derives nothing after a step."""
-    return
-
-
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _kinematic_derivatives(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
     """The kinematic model's ``derivatives`` kernel: (x, y, psi) move, the propeller speeds
@@ -682,6 +707,6 @@ def _kinematic_actuate(p, cp, cs, s, psi_d, U_d, psi_m, r_turn, cn, ce, dt):
 
 
 Vessel3DOF.derivatives = staticmethod(_f3dof_model)
-Vessel3DOF.after_step = staticmethod(_no_after_step)
+Vessel3DOF.after_step = None            # a dynamic model derives nothing after a step
 Kinematic.derivatives = staticmethod(_kinematic_derivatives)
 Kinematic.after_step = staticmethod(_kinematic_outputs)

@@ -258,11 +258,16 @@ def main(argv=None):
             scenario = ul.Scenario(vessel=otter, path=PATH, **KW)
             grid = dict(k=np.linspace(0.1, 1.0, 10), r_min=np.linspace(0.0, 2.0, 10),
                         delta=np.linspace(2.0, 11.0, 10), gamma=np.linspace(0.0005, 0.005, 10))
-            t0 = time.perf_counter()
-            table = sweep(scenario, law="vfalos", grid=grid, progress=False)
-            wall = time.perf_counter() - t0
-            print(f"sweep 10x10x10x10 = {len(table)} runs with metrics: {wall:.2f} s wall "
-                  f"({wall / len(table) / STEPS * 1e6:.4f} us/run-step end to end)")
+            sweep(scenario, law="vfalos", grid=dict(k=[0.3]), progress=False)   # warm up
+            walls = []
+            for _ in range(2):
+                t0 = time.perf_counter()
+                table = sweep(scenario, law="vfalos", grid=grid, progress=False)
+                walls.append(time.perf_counter() - t0)
+            wall = min(walls)
+            print(f"sweep 10x10x10x10 = {len(table)} runs with metrics: {wall:.2f} s wall, best "
+                  f"of 2 ({max(walls):.2f} s the other; "
+                  f"{wall / len(table) / STEPS * 1e6:.4f} us/run-step end to end)")
 
     t0 = time.perf_counter()
     base = python_baseline(law, otter)

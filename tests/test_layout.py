@@ -21,7 +21,9 @@ def module_name(path):
     return ".".join(parts)
 
 
-MODULES = {module_name(p): p for p in sorted(ROOT.rglob("*.py"))}
+#: the package's own modules (not the loops generated into numba's cache under __pycache__,
+#: whose presence depends on what ran before)
+MODULES = {module_name(p): p for p in sorted(ROOT.rglob("*.py")) if "__pycache__" not in p.parts}
 PACKAGES = {m for m, p in MODULES.items() if p.name == "__init__.py"}
 
 

@@ -208,12 +208,8 @@ def _run_block(i0, nb, vp, controller_params, segments, closed, path_length, bac
                 s[j] = Z[(R_S + j) * PITCH + b]
             ended = True
             while True:                # one pass; a 'break' ends the run
-                if k > 0:              # the step just taken
-                    finite = True
-                    for j in range(8):
-                        if not math.isfinite(s[j]):
-                            finite = False
-                    if not finite:
+                if k > 0:              # the step just taken (the RK4 flagged a non-finite state)
+                    if Z[R_bad * PITCH + b] != 0.0:
                         status[i, ST_FAIL] = k
                         break
                     _vessel_after_step(vp, s, psi_d, cn, ce)
@@ -572,7 +568,7 @@ def _constants(cls, vessel_cls, n_carried):
     lines += [f"C_{c} = {j}" for j, c in enumerate(COLUMNS)]      # C_u and C_U differ
     lines += [f"ST_{name.split('_')[0].upper()} = {j}" for j, name in enumerate(STATUS)]
     lines += [f"M_{name} = {j}" for j, name in enumerate(LOOP_METRICS)]
-    lines += _workspace_constants() + [f"N_CARRIED = {max(n_carried, 1)}"]
+    lines += _workspace_constants() + [f"N_CARRIED = {n_carried}"]
     return "\n".join(lines)
 
 

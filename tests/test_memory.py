@@ -135,3 +135,21 @@ def test_a_start_near_the_end_starts_at_the_start():
     res = ul.simulate(ul.vessels.Otter(), wp, ul.guidance.LOS(), duration=150.0,
                       initial=dict(y=2.0))
     assert res.end_time[0] > 50.0
+
+
+@pytest.mark.parametrize("capacity", [None, 7])
+def test_samples_after_a_runs_end_are_nan(monkeypatch, capacity):
+    """The log is allocated without being filled; each run's rows after its end are set to
+    NaN afterwards (also when the log had to grow and the runs were rerun)."""
+    if capacity is not None:
+        monkeypatch.setattr(sim, "_initial_capacity", lambda scenario, n_rows_max: capacity)
+    res = ul.simulate(ul.vessels.Otter(), ul.paths.Line((0, 0), (60, 0)), ul.guidance.LOS(),
+                      duration=120.0, speed=np.array([1.0, 1.5, 2.0]))
+    rows = res.status[:, sim._ST_ROWS]
+    assert len(set(rows.tolist())) == 3 and rows.max() == res.log.shape[2]
+    for i, r in enumerate(rows):
+        assert np.isfinite(res.log[i, :, :r]).all()
+        assert np.isnan(res.log[i, :, r:]).all()
+    assert len(res.df) == rows.sum() and np.isfinite(res.df.to_numpy()).all()
+    np.testing.assert_array_equal(res.df[res.df["run"] == 1].drop(columns="run").to_numpy(),
+                                  res.run(1).to_numpy())

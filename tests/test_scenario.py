@@ -1,6 +1,8 @@
 """Scenario validation (issue 11): what is refused, with which message, and what still runs."""
 
 
+import math
+
 import numpy as np
 import pytest
 
@@ -163,3 +165,29 @@ def test_metric_functions_refuse_bad_windows():
     with pytest.raises(ValueError, match=r"t has shape \(1, 101\) and y_e has shape \(1, 100\)"):
         metrics.compute(t, y[:, :100])
     assert metrics.iae(t, y, t_start=0.0)[0] == pytest.approx(1.0, abs=2e-3)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -math.inf, np.float64("nan"),
+                                   [1.0, float("nan")], np.array([0.1, np.inf])])
+def test_non_finite_values_are_refused_on_every_path(value):
+    # plain Python floats take a fast path; numpy scalars, lists and arrays the general one
+    with pytest.raises(ValueError, match=r"^dt=.* must be finite"):
+        ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)), dt=value)
+
+
+@pytest.mark.parametrize("value", [2 ** 53 + 1, -(2 ** 60), 10 ** 30, np.int64(2 ** 62),
+                                   [1, 2 ** 54 + 1], np.array([2 ** 63 - 1], dtype=np.int64),
+                                   np.array([2 ** 64 - 1], dtype=np.uint64)])
+def test_integers_a_float_cannot_hold_are_refused_not_rounded(value):
+    from usvlos._validate import as_real_array
+    with pytest.raises(ValueError, match=r"^k=.* beyond 2\*\*53 .* give the value as a float"):
+        as_real_array("k", value)
+
+
+@pytest.mark.parametrize("value, expected", [(1.5, 1.5), (3, 3.0), (2 ** 53, 2.0 ** 53),
+                                             (-(2 ** 53), -(2.0 ** 53)), (np.float32(0.5), 0.5),
+                                             (np.int64(7), 7.0), ([1, 2.5], [1.0, 2.5])])
+def test_real_values_come_back_as_floats_on_every_path(value, expected):
+    from usvlos._validate import as_real_array
+    a = as_real_array("k", value)
+    assert a.dtype == np.float64 and a.tolist() == expected

@@ -1,5 +1,6 @@
 """The Otter model against MSS's published behaviour, and the integrator."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -212,3 +213,16 @@ def test_a_vessel_of_ones_own_is_a_parameter_set():
     d = res.run(0)
     assert abs(d["y_e"].iloc[-1]) < 0.05            # the derived autopilot holds the line
     assert d["u"].iloc[-1] == pytest.approx(2.0, rel=0.02)
+
+
+def test_derived_values_are_computed_once_and_cannot_be_changed_through_params():
+    otter = ul.vessels.Otter()
+    p = otter.params()
+    p[:] = 0.0                                   # a copy: the vessel is not changed
+    assert otter.params()[ul.vessels.P_M11] == otter.mass_matrix[0][0]
+    assert otter.max_dt == pytest.approx(0.2, abs=1e-3)
+    assert otter.max_yaw_rate is otter.max_yaw_rate          # computed once
+    other = dataclasses.replace(otter, mass_matrix=((170.0, 0, 0), (0, 325.0, 22.0),
+                                                    (0, 22.0, 81.0)), yaw_damping=80.0)
+    assert other.params()[ul.vessels.P_M11] == 170.0         # a new vessel, new values
+    assert other.max_yaw_rate < 0.9 * otter.max_yaw_rate

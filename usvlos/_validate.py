@@ -3,6 +3,7 @@ the value and what is allowed. Nothing is clamped or changed."""
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
@@ -33,6 +34,19 @@ def _kind(value):
     return None
 
 
+# Python ints beyond this magnitude are not all exact as floats; they take the general path
+_EXACT_INT = 2 ** 53
+
+
+def _plain_scalar(value):
+    """``value`` as a float when it is a plain Python float or an exactly representable
+    int (the common case, checked without numpy), else None."""
+    t = type(value)
+    if t is float or (t is int and -_EXACT_INT <= value <= _EXACT_INT):
+        return float(value)
+    return None
+
+
 def as_real_array(name, value):
     """``value`` as a float array, refusing what is not a real number: booleans, strings,
     None, complex numbers, empty or ragged sequences, dicts (each named in the message).
@@ -49,6 +63,9 @@ def as_real_array(name, value):
     ...
     ValueError: k=True must be a real number, not a bool
     """
+    f = _plain_scalar(value)
+    if f is not None:
+        return np.array(f)
     what = _kind(value)
     if what is not None:
         raise ValueError(f"{name}={value!r} must be a real number, not {what}")
@@ -83,6 +100,16 @@ def as_real_array(name, value):
                          f"{kinds.get(raw.dtype.kind, raw.dtype.name)}")
     if raw.size == 0:
         raise ValueError(f"{name}={value!r} is empty; a number or a non-empty array is required")
+    if raw.dtype.kind in "iu":
+        big = (raw > _EXACT_INT) | (raw < -_EXACT_INT)
+    elif raw.dtype.kind == "O":
+        big = np.array([isinstance(v, numbers.Integral) and abs(v) > _EXACT_INT
+                        for v in raw.ravel()])
+    else:
+        big = np.zeros(1, dtype=bool)
+    if big.any():                              # float() would round them, silently
+        raise ValueError(f"{name}={value!r} holds integers beyond 2**53 in magnitude, which "
+                         "are not all exact as floats; give the value as a float")
     try:
         return raw.astype(float)
     except (TypeError, ValueError):
@@ -92,8 +119,13 @@ def as_real_array(name, value):
 def check_finite(name, value):
     """Raise ValueError unless every element of ``value`` is a finite real number (not a
     bool, a string or None; not empty)."""
+    f = _plain_scalar(value)
+    if f is not None:
+        if not math.isfinite(f):
+            raise ValueError(f"{name}={_show(value)} must be finite (no NaN or infinity)")
+        return np.array(f)
     a = as_real_array(name, value)
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f"{name}={_show(value)} must be finite (no NaN or infinity)")
     return a
 
@@ -101,7 +133,7 @@ def check_finite(name, value):
 def check_positive(name, value):
     """Raise ValueError unless every element of ``value`` is finite and > 0."""
     a = check_finite(name, value)
-    if np.any(a <= 0):
+    if (a <= 0).any():
         raise ValueError(f"{name}={_show(value)} must be > 0")
     return a
 
@@ -109,7 +141,7 @@ def check_positive(name, value):
 def check_nonnegative(name, value):
     """Raise ValueError unless every element of ``value`` is finite and >= 0."""
     a = check_finite(name, value)
-    if np.any(a < 0):
+    if (a < 0).any():
         raise ValueError(f"{name}={_show(value)} must be >= 0")
     return a
 
@@ -118,7 +150,7 @@ def check_range(name, value, lo, hi, *, lo_open=False, hi_open=False):
     """Raise ValueError unless every element lies in the interval (lo, hi) as specified."""
     a = check_finite(name, value)
     bad = (a <= lo if lo_open else a < lo) | (a >= hi if hi_open else a > hi)
-    if np.any(bad):
+    if bad.any():
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
         raise ValueError(f"{name}={_show(value)} must lie in {left}{lo}, {hi}{right}")

@@ -16,6 +16,7 @@ with the result computed so far attached.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 import os
@@ -42,6 +43,8 @@ __all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METR
 METRIC_COLUMNS = ("t", "s", "y_e", "kappa", "tau_r", "n1_cmd", "n2_cmd")
 _ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW, _ST_LOG = (
     STATUS.index(c) for c in ("end_step", "fail_step", "rows", "law_step", "log_full"))
+# the environment of a scenario that names none (frozen, so shared by every call)
+_NO_CURRENT, _NO_DISTURBANCE, _NO_NOISE = Current(), Disturbance(), SensorNoise()
 
 
 class SimulationError(RuntimeError):
@@ -135,6 +138,12 @@ def simulate(vessel, path=None, law=None, *, columns=None, log=True, t_start=Non
                      t_start=t_start, eps=eps, max_log_bytes=max_log_bytes)
 
 
+@functools.lru_cache(maxsize=64)
+def _column_index(columns):
+    """The pandas Index of a tuple of log columns (immutable, so built once and shared)."""
+    return pd.Index(list(columns))
+
+
 def _log_columns(columns, law):
     allowed = log_columns(type(law))
     if columns is None:
@@ -151,8 +160,9 @@ def _log_columns(columns, law):
 
 def _initial_states(scenario, n):
     X0 = np.zeros((n, 8))
-    for j, key in enumerate(_INITIAL_KEYS[:8]):
-        X0[:, j] = as_batch(f"initial[{key!r}]", scenario.initial.get(key, 0.0), n)
+    for key, value in scenario.initial.items():     # the entries not given stay 0
+        if key != "s":
+            X0[:, _INITIAL_KEYS.index(key)] = as_batch(f"initial[{key!r}]", value, n)
     scenario.vessel.check_initial(X0)
     # an open path is followed from its start unless initial['s'] says otherwise; a closed
     # path from the point closest to the vessel (NaN: project over the whole path)
@@ -220,9 +230,9 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     budget = _default_log_budget() if max_log_bytes is None else max_log_bytes
     if isinstance(budget, (bool, np.bool_)) or not isinstance(budget, numbers.Real) or budget <= 0:
         raise ValueError(f"max_log_bytes={max_log_bytes!r} must be a positive number of bytes")
-    current = scenario.current or Current()
-    disturbance = scenario.disturbance or Disturbance()
-    noise_model = scenario.noise or SensorNoise()
+    current = scenario.current or _NO_CURRENT
+    disturbance = scenario.disturbance or _NO_DISTURBANCE
+    noise_model = scenario.noise or _NO_NOISE
     k_env = nsteps // spg + 2                # guidance updates of the longest run
     varying = [(not current.is_constant) * 2, any(disturbance.std) * 3,
                (noise_model.position_std > 0 or noise_model.heading_std > 0) * 3]
@@ -258,7 +268,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
 
     def run_chunk(idx, capacity):
         m = idx.size
-        buf = np.full((m, len(cols), capacity if log else 0), np.nan)
+        buf = np.empty((m, len(cols), capacity if log else 0))   # rows past the end: below
         st = np.zeros((m, len(STATUS)), dtype=np.int64)
         me = np.full((m, len(LOOP_METRICS)), np.nan)
         loop.run_serial(vp, cp, path.segments, bool(path.closed),
@@ -294,16 +304,19 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         more = launch(full, capacity)
         used = int(status[:, _ST_ROWS].max())
         if LOG.shape[2] < used:
-            grown = np.full((n, len(cols), used), np.nan)
+            grown = np.empty((n, len(cols), used))
             grown[:, :, :LOG.shape[2]] = LOG
             LOG = grown
         LOG[full, :, :more.shape[2]] = more[:, :, :LOG.shape[2]]
         full = full[status[full, _ST_LOG] > 0]
     used = int(status[:, _ST_ROWS].max()) if n else 0
-    table = pd.DataFrame(metrics, columns=list(LOOP_METRICS), copy=False)
-    res = Result(scenario=scenario, law=law, columns=cols,
-                 log=LOG[:, :, :used] if log else None, status=status,
-                 loop_metrics=table, metric_options=(t_start, float(eps)))
+    if log:                                  # the loop wrote each run's rows; after a run's
+        LOG = LOG[:, :, :used]               # end its samples are NaN
+        for i in np.flatnonzero(status[:, _ST_ROWS] < used):
+            LOG[i, :, status[i, _ST_ROWS]:] = np.nan
+    res = Result(scenario=scenario, law=law, columns=cols, log=LOG if log else None,
+                 status=status,
+                 loop_metrics=metrics, metric_options=(t_start, float(eps)))
     bad_law = np.flatnonzero(status[:, _ST_LAW] >= 0)
     if bad_law.size:
         i = bad_law[0]
@@ -335,9 +348,9 @@ class Result:
         Per run, the columns of :data:`usvlos._engine.STATUS`: step at which the path end
         was reached (-1: not), step of failure (-1: none), number of rows logged, step at
         which the law returned a non-finite heading (-1: never), whether the log ran full.
-    loop_metrics : DataFrame
-        The metrics the loop accumulated (:data:`usvlos._engine.LOOP_METRICS`) for
-        ``metric_options`` ``(t_start, eps)``.
+    loop_metrics : ndarray, shape (N, len(LOOP_METRICS)), or None
+        The metrics the loop accumulated (the columns of :data:`usvlos._engine.LOOP_METRICS`)
+        for ``metric_options`` ``(t_start, eps)``; :meth:`metrics` gives them as a table.
     """
 
     scenario: Scenario
@@ -345,7 +358,7 @@ class Result:
     columns: tuple
     log: np.ndarray | None
     status: np.ndarray
-    loop_metrics: pd.DataFrame | None = None
+    loop_metrics: np.ndarray | None = None
     metric_options: tuple = (None, 0.5)
     _df: pd.DataFrame | None = field(default=None, repr=False)
 
@@ -404,10 +417,14 @@ class Result:
         self._need_log()
         if self._df is None:
             rows = self.status[:, _ST_ROWS]
-            mask = np.arange(self.log.shape[2])[None, :] < rows[:, None]
-            # one (rows, columns) block taken in one indexing, not a copy per column
-            block = self.log.transpose(0, 2, 1)[mask]
-            df = pd.DataFrame(block, columns=list(self.columns), copy=False)
+            # one (columns, rows) block, each run's rows copied in as a slice; its transpose
+            # is the frame's (rows, columns) block without another copy
+            block = np.empty((len(self.columns), int(rows.sum())))
+            at = 0
+            for i, r in enumerate(rows.tolist()):
+                block[:, at:at + r] = self.log[i, :, :r]
+                at += r
+            df = pd.DataFrame(block.T, columns=_column_index(self.columns), copy=False)
             df.insert(0, "run", np.repeat(np.arange(self.n_runs), rows))
             self._df = df
         return self._df
@@ -446,7 +463,7 @@ class Result:
                 and (t_start is None or float(t_start) == float(self.metric_options[0]))
                 and float(eps) == self.metric_options[1])
         if same:
-            table = self.loop_metrics.copy()
+            table = pd.DataFrame(self.loop_metrics, columns=list(LOOP_METRICS), copy=True)
             table["time_to_complete"] = self.end_time
         elif self.log is None:
             raise ValueError(f"metrics(t_start={t_start!r}, eps={eps!r}): this result keeps no "

@@ -18,6 +18,7 @@ Fossen's MSS ``otter.m`` (2026 inertia correction) for the Otter parameter value
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -262,9 +263,9 @@ class Vessel3DOF(VesselModel):
         """
         return 2.0 * self.thrust_limits[1] / self.surge_damping
 
-    @property
+    @functools.cached_property
     def max_yaw_rate(self):
-        """Largest steady yaw rate, rad/s: the full differential moment
+        """Largest steady yaw rate, rad/s (computed once per vessel): the full differential moment
         ``(a/2)(f_max - f_min)`` against the yaw damping and cross-flow drag, turning on the
         spot (``u = v = 0``).
 
@@ -284,9 +285,9 @@ class Vessel3DOF(VesselModel):
         hi = tau / self.yaw_damping + 1.0
         return float(brentq(balance, 0.0, hi, xtol=1e-12))
 
-    @property
+    @functools.cached_property
     def max_dt(self):
-        """Largest integration step accepted for this model, s.
+        """Largest integration step accepted for this model, s (computed once per vessel).
 
         Twice the time constant of the fastest mode inside the vessel's envelope: the shaft
         lag ``T_n`` and the yaw mode at the largest yaw rate,
@@ -304,7 +305,12 @@ class Vessel3DOF(VesselModel):
         return 2.0 * min(self.shaft_time_constant, t_yaw)
 
     def params(self):
-        """The flat parameter vector read by the simulation kernels."""
+        """The flat parameter vector read by the simulation kernels (a new array each call)."""
+        return self._params.copy()
+
+    @functools.cached_property
+    def _params(self):
+        """:meth:`params`, computed once per vessel (the model is frozen)."""
         p = np.zeros(N_VESSEL_PARAMS)
         M = self.M
         Mi = np.linalg.inv(M)
@@ -320,6 +326,7 @@ class Vessel3DOF(VesselModel):
         p[P_NMAX], p[P_NMIN] = self.n_max, self.n_min
         p[P_TN] = self.shaft_time_constant
         p[P_YP] = self.propeller_offset
+        p.flags.writeable = False
         return p
 
     def check_initial(self, states):

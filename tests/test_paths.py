@@ -169,12 +169,27 @@ def test_ssa_edges_arrays_and_njit():
 # ----------------------------------------------------------------------------
 # segment-table invariants
 # ----------------------------------------------------------------------------
+@numba.njit
+def _nb_sin_cos(g):
+    return np.sin(g), np.cos(g)            # as the projection kernels compute them
+
+
 @PROPS
 @given(all_paths)
 def test_segment_table_invariants(path):
     seg = path.segments
-    assert seg.dtype == np.float64 and seg.ndim == 2 and seg.shape[1] == NCOL == 15
+    assert seg.dtype == np.float64 and seg.ndim == 2 and seg.shape[1] == NCOL == 19
     assert not seg.flags.writeable
+    # the derived columns: the kernels' own formulas, to the bit
+    line = seg[:, KIND] == LINE
+    np.testing.assert_array_equal(seg[line, P.UX], (seg[line, X1] - seg[line, X0]) / seg[line, LEN])
+    np.testing.assert_array_equal(seg[line, P.UY], (seg[line, Y1] - seg[line, Y0]) / seg[line, LEN])
+    for i in range(seg.shape[0]):
+        if seg[i, KIND] == LINE and seg[i, G0] == seg[i, G1]:
+            g = P._eval_segment(seg, i, 0.5 * seg[i, LEN])[2]
+            assert (seg[i, P.SG], seg[i, P.CG]) == _nb_sin_cos(g)
+        else:
+            assert np.isnan(seg[i, P.SG]) and np.isnan(seg[i, P.CG])
     assert seg[0, S0] == 0.0
     np.testing.assert_array_equal(seg[1:, S0], seg[:-1, S0] + seg[:-1, LEN])
     assert path.length == seg[-1, S0] + seg[-1, LEN]

@@ -191,3 +191,13 @@ def test_real_values_come_back_as_floats_on_every_path(value, expected):
     from usvlos._validate import as_real_array
     a = as_real_array("k", value)
     assert a.dtype == np.float64 and a.tolist() == expected
+
+
+@pytest.mark.parametrize("seeds, got", [(np.array([1, -2]), "-2"),
+                                        (np.array([1, 2 ** 63], dtype=np.uint64), str(2 ** 63)),
+                                        (np.array([0, -1], dtype=np.int8), "-1")])
+def test_integer_seed_arrays_are_checked_as_a_whole(seeds, got):
+    with pytest.raises(ValueError, match=rf"seed=.* must be an integer in \[0, 2\*\*63\).*\(got {got}\)"):
+        ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)), seed=seeds)
+    ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)),
+                seed=np.array([0, 2 ** 63 - 1]))

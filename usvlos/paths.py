@@ -16,8 +16,14 @@ Conventions (see ``docs/theory.md`` section 1)
 
 Segment table
 -------------
-``segments`` has shape ``(nseg, NCOL)`` with ``NCOL = 15`` columns
-``KIND, S0, LEN, X0, Y0, X1, Y1, G0, G1, KAPPA, CX, CY, RAD, LAM, TH0``.
+``segments`` has shape ``(nseg, NCOL)`` with ``NCOL = 19`` columns: the fifteen
+that define a row, ``KIND, S0, LEN, X0, Y0, X1, Y1, G0, G1, KAPPA, CX, CY, RAD, LAM,
+TH0`` (``N_DEFINING``), then four derived from them once when the table is made, so that
+the projection does not recompute them at every guidance update: ``UX, UY`` the unit
+chord ``((X1 - X0) / LEN, (Y1 - Y0) / LEN)`` of a LINE row, and ``SG, CG`` the sine and
+cosine of the tangent of a LINE row whose tangent is constant (``G0 == G1``; NaN
+otherwise, and 0 / NaN on ARC rows). They are the same numbers, to the bit, as the
+kernels' own formulas.
 
 * ``LINE`` rows (``KIND == 0.0``): chord ``(X0, Y0) -> (X1, Y1)`` of length
   ``LEN`` starting at arc length ``S0``; tangent ``G0`` at the start and
@@ -56,7 +62,8 @@ from usvlos._validate import as_real_array
 
 __all__ = [
     "KIND", "S0", "LEN", "X0", "Y0", "X1", "Y1", "G0", "G1", "KAPPA",
-    "CX", "CY", "RAD", "LAM", "TH0", "NCOL", "LINE", "ARC",
+    "CX", "CY", "RAD", "LAM", "TH0", "UX", "UY", "SG", "CG", "N_DEFINING", "NCOL", "LINE",
+    "ARC",
     "ssa",
     "Projection", "PathPoint",
     "Line", "Circle", "Waypoints", "SampledCurve",
@@ -81,7 +88,12 @@ CY = 11
 RAD = 12
 LAM = 13
 TH0 = 14
-NCOL = 15
+N_DEFINING = 15
+UX = 15
+UY = 16
+SG = 17
+CG = 18
+NCOL = 19
 
 LINE = 0.0
 ARC = 1.0
@@ -182,7 +194,7 @@ def _ssa_overload(angle):
 # ----------------------------------------------------------------------------
 # numba kernels
 # ----------------------------------------------------------------------------
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _find_segment(segments, s_loc):
     """Index of the last row with ``S0 <= s_loc`` (binary search, clamped)."""
     n = segments.shape[0]
@@ -197,7 +209,7 @@ def _find_segment(segments, s_loc):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _eval_segment(segments, i, t):
     """Position, tangent and curvature of row ``i`` at local arc length ``t``."""
     seglen = segments[i, LEN]
@@ -217,7 +229,7 @@ def _eval_segment(segments, i, t):
     return x, y, g, segments[i, KAPPA]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _segment_position(segments, i, t):
     """Position only of row ``i`` at local arc length ``t`` (same formulas as ``_eval_segment``)."""
     if segments[i, KIND] == ARC:
@@ -229,7 +241,7 @@ def _segment_position(segments, i, t):
             segments[i, Y0] + (segments[i, Y1] - segments[i, Y0]) * frac)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _closest_on_segment(segments, i, x, y, tlo, thi):
     """Closest local arc length in ``[tlo, thi]`` of row ``i`` and squared distance."""
     if segments[i, KIND] == ARC:
@@ -255,9 +267,8 @@ def _closest_on_segment(segments, i, x, y, tlo, thi):
                     return thi, db
                 return tlo, da
     else:
-        seglen = segments[i, LEN]
-        ux = (segments[i, X1] - segments[i, X0]) / seglen
-        uy = (segments[i, Y1] - segments[i, Y0]) / seglen
+        ux = segments[i, UX]            # (X1 - X0) / LEN, made with the table
+        uy = segments[i, UY]
         t = (x - segments[i, X0]) * ux + (y - segments[i, Y0]) * uy
         if t < tlo:
             t = tlo
@@ -267,10 +278,15 @@ def _closest_on_segment(segments, i, x, y, tlo, thi):
     return t, (x - xp) ** 2 + (y - yp) ** 2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _finish(segments, x, y, s, i, t):
     xp, yp, gp, kp = _eval_segment(segments, i, t)
-    ye = -(x - xp) * np.sin(gp) + (y - yp) * np.cos(gp)
+    sg = segments[i, SG]                # sin and cos of a straight row's tangent, made with
+    cg = segments[i, CG]                # the table (NaN: the tangent varies along the row)
+    if sg != sg:
+        sg = np.sin(gp)
+        cg = np.cos(gp)
+    ye = -(x - xp) * sg + (y - yp) * cg
     return s, xp, yp, gp, kp, ye, i
 
 
@@ -307,7 +323,7 @@ def _point_at(segments, closed, length, s):
     return xp, yp, gp, kp, i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _better(n, closed, d2, s, i, best_d2, best_s, best_i):
     """Is the candidate (squared distance ``d2`` at arc length ``s`` on row ``i``) better than
     the best so far?
@@ -366,7 +382,7 @@ def _project_global(segments, closed, length, x, y):
     return _finish(segments, x, y, best_s, best_i, best_t)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _window_candidate(segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, best_i, best_t):
     """Closest point of row ``i`` (global arc lengths ``[gs, ge]``) within the window
     ``[a, b]``; returns the better of it and the best so far (see :func:`_better`)."""
@@ -385,7 +401,7 @@ def _window_candidate(segments, closed, i, x, y, a, b, gs, ge, best_d2, best_s, 
     return best_d2, best_s, best_i, best_t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sharp_start(segments, closed, i):
     """Does row ``i`` start at a sharp corner (a tangent jump of more than
     ``_CORNER_EPS`` rad from the row before it)?"""
@@ -639,14 +655,35 @@ def _points_array(name, value, *, min_points=2):
 
 
 def _finalize(rows):
-    """Stack rows, fill S0 contiguously and return (segments, length)."""
+    """Stack rows, fill S0 contiguously and the derived columns; return (segments, length)."""
     seg = np.array(rows, dtype=np.float64).reshape(-1, NCOL)
     s = 0.0
     for r in range(seg.shape[0]):
         seg[r, S0] = s
         s = s + seg[r, LEN]
+    _fill_derived(seg)
     seg.flags.writeable = False
     return seg, float(s)
+
+
+@numba.njit(cache=True)
+def _fill_derived(seg):
+    """The derived columns ``UX, UY, SG, CG`` (module docstring), computed by the same
+    operations as the kernels that read them (so that they give the same bits)."""
+    for i in range(seg.shape[0]):
+        seg[i, UX] = 0.0
+        seg[i, UY] = 0.0
+        seg[i, SG] = np.nan
+        seg[i, CG] = np.nan
+        if seg[i, KIND] == ARC:
+            continue
+        seglen = seg[i, LEN]
+        seg[i, UX] = (seg[i, X1] - seg[i, X0]) / seglen
+        seg[i, UY] = (seg[i, Y1] - seg[i, Y0]) / seglen
+        if seg[i, G1] == seg[i, G0]:
+            g = _ssa1(seg[i, G0] + 0.0)    # _eval_segment's tangent anywhere on the row
+            seg[i, SG] = np.sin(g)
+            seg[i, CG] = np.cos(g)
 
 
 def _line_row(x0, y0, x1, y1):

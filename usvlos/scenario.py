@@ -53,19 +53,26 @@ def _scalar_positive(name, value):
 
 def _check_seed(seed):
     """Seeds: an integer or a 1-D array of integers in [0, SEED_LIMIT)."""
-    msg = (f"seed={seed!r} must be an integer in [0, 2**63) or a 1-D array of them")
+    def refused(got=""):                       # the message is made only when it is needed
+        return ValueError(f"seed={seed!r} must be an integer in [0, 2**63) or a 1-D array "
+                          f"of them{got}")
     if isinstance(seed, (bool, np.bool_, str, bytes)) or seed is None:
-        raise ValueError(msg)
+        raise refused()
     try:
         raw = np.asarray(seed)
     except (TypeError, ValueError):
-        raise ValueError(msg) from None
+        raise refused() from None
     if raw.ndim > 1 or raw.size == 0:
-        raise ValueError(msg)
+        raise refused()
+    if raw.dtype.kind in "iu" and raw.size > 1:   # an integer array: checked as a whole
+        if (raw < 0).any() or (raw.dtype.kind == "u" and (raw >= SEED_LIMIT).any()):
+            bad = raw[(raw < 0) | (raw.astype(np.uint64) >= SEED_LIMIT)][0]
+            raise refused(f" (got {bad.item()!r})")
+        return
     elems = list(seed) if isinstance(seed, (list, tuple)) else raw.ravel().tolist()
     for v in elems:                            # Python ints: exact, whatever the dtype
         if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 0 <= v < SEED_LIMIT:
-            raise ValueError(msg + f" (got {v!r})")
+            raise refused(f" (got {v!r})")
 
 
 @dataclass(frozen=True, eq=False)

@@ -103,6 +103,7 @@ from usvlos._engine import STATUS
 from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
+from usvlos.paths import N_DEFINING
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
 
 try:                                     # POSIX record locks; not on Windows
@@ -624,7 +625,8 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     sc["kernel_inputs"] = {           # what the kernel receives, defaults resolved
         "vessel_params": _canon(vessel.params(), "vessel.params()"),
         "controller_params": _canon(controller, "controller.params()"),
-        "path_segments": _canon(scenario.path.segments, "path.segments"),
+        # the defining columns (the others are derived from them)
+        "path_segments": _canon(scenario.path.segments[:, :N_DEFINING], "path.segments"),
         "path_closed": bool(scenario.path.closed),
         "path_length": float(scenario.path.length),
     }

@@ -238,7 +238,7 @@ def lenes_speed_law(y_e, chi_err, u_max, u_min, y_max, chi_max):
     return np.maximum(u_max * (1.0 - np.abs(y_e) / y_max - np.abs(chi_err) / chi_max), u_min)
 
 
-_nj = numba.njit(cache=True)
+_nj = numba.njit(cache=True, inline="always")
 _los = _nj(los_heading)
 _ilos = _nj(ilos_heading)
 _ilos_rate = _nj(ilos_rate)

@@ -797,3 +797,24 @@ def test_a_store_whose_manifest_cannot_be_written_is_refused_clearly(tmp_path, m
     with pytest.raises(ValueError, match=r"s.csv': 's.csv.manifest' cannot be written: "
                                          r"Permission denied"):
         run(store=tmp_path / "s.csv", grid=dict(delta=[4.0]), seeds=[0])
+
+
+def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
+    """The store's rows are formatted by orjson where it spells a float as repr does, and by
+    repr elsewhere: the bytes do not depend on whether orjson is installed."""
+    rng = np.random.default_rng(7)
+    exps = np.arange(-330, 308)                  # every decimal magnitude, subnormals too
+    a = (1.0 + 8.9 * rng.random(exps.size * 8)) * 10.0 ** np.repeat(exps, 8).astype(float)
+    with np.errstate(over="ignore"):             # rounding the largest: inf, also a case
+        rounded = np.round(a, 3)
+    a = np.concatenate([a, -a, rounded, 10.0 ** exps.astype(float), [
+        0.0, -0.0, np.nan, np.inf, -np.inf, 5e-324, -5e-324, 1.7976931348623157e308, 0.1, 1e16,
+        1e-4, np.nextafter(1e-4, 0.0), 1e-5, 1e-10, np.nextafter(1e-10, 0.0), 123456789.0]])
+    want = ["" if x != x else repr(x) for x in a.tolist()]
+    assert sw._orjson is not None                                 # a dependency of usvlos
+    assert sw._float_texts(a) == want
+    frame = pd.DataFrame({"run": np.arange(a.size), "v": a, "w": a[::-1].copy()})
+    fast = sw._csv_bytes(frame)
+    assert fast == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
+    monkeypatch.setattr(sw, "_orjson", None)
+    assert sw._float_texts(a) == want and sw._csv_bytes(frame) == fast

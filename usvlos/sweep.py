@@ -106,6 +106,11 @@ from usvlos.metrics import METRICS
 from usvlos.paths import N_DEFINING
 from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
 
+try:
+    import orjson as _orjson
+except ImportError:                          # pragma: no cover - orjson is a dependency
+    _orjson = None
+
 try:                                     # POSIX record locks; not on Windows
     import fcntl
 except ImportError:                      # pragma: no cover
@@ -693,8 +698,9 @@ class _MemoryStore:
 def _csv_bytes(frame):
     """The rows of ``frame`` as CSV bytes, exactly as ``frame.to_csv(header=False,
     index=False, lineterminator="\\n")`` writes them (integers in decimal, floats as their
-    shortest round-trip ``repr``, NaN as an empty field) but about three times faster:
-    each distinct value of a column is formatted once."""
+    shortest round-trip ``repr``, NaN as an empty field) but many times faster: each
+    distinct value of a column is formatted once (found by hashing its bits: -0.0 is not
+    0.0), by :func:`_float_texts`."""
     fields = []
     for name in frame.columns:
         a = frame[name].to_numpy()
@@ -702,17 +708,38 @@ def _csv_bytes(frame):
             fields.append(list(map(str, a.tolist())))
             continue
         a = np.ascontiguousarray(a, dtype=np.float64)
-        bits, inverse = np.unique(a.view(np.int64), return_inverse=True)   # -0.0 != 0.0
+        codes, bits = pd.factorize(a.view(np.int64))
         if 2 * bits.size <= a.size:
-            text = [_float_text(x) for x in bits.view(np.float64).tolist()]
-            fields.append([text[j] for j in inverse.tolist()])
+            text = np.array(_float_texts(np.ascontiguousarray(bits).view(np.float64)),
+                            dtype=object)
+            fields.append(text[codes].tolist())
         else:
-            fields.append([_float_text(x) for x in a.tolist()])
+            fields.append(_float_texts(a))
     return ("\n".join(map(",".join, zip(*fields))) + "\n").encode("ascii")
 
 
 def _float_text(x):
     return "" if x != x else float.__repr__(x)
+
+
+# orjson writes the shortest round-trip digits of a float, as repr does, about 20 times
+# faster (the store's rows are mostly full-precision metrics: repr was most of its cost). It
+# spells some numbers otherwise: non-finite values (null) and those of magnitude in
+# [1e-10, 1e-4), which repr writes as "1e-05" or "8.1e-09" (orjson: "0.00001", "8.1e-9").
+# Those few take repr, so the bytes are the same with or without orjson (a test compares
+# the two on every magnitude); without orjson every float takes repr.
+_REPR_BELOW = 1e-4                           # nonzero magnitudes below this: repr's spelling
+
+
+def _float_texts(a):
+    """The floats of the 1-D float64 array ``a`` as ``repr`` writes them, NaN as ``""``."""
+    if _orjson is None or a.size == 0:
+        return [_float_text(x) for x in a.tolist()]
+    out = _orjson.dumps(a, option=_orjson.OPT_SERIALIZE_NUMPY).decode("ascii")[1:-1].split(",")
+    mag = np.abs(a)
+    for j in np.flatnonzero(~np.isfinite(a) | ((mag < _REPR_BELOW) & (mag > 0.0))).tolist():
+        out[j] = _float_text(float(a[j]))
+    return out
 
 
 def _write_json(path, obj, description_text=None):

@@ -120,8 +120,7 @@ def test_batch_equals_runs_one_by_one(otter, current30):
 def test_a_run_does_not_depend_on_its_block(otter, current30):
     # the loop advances BLOCK runs side by side with a vectorised RK4 step: a run gives the
     # same bits wherever it sits (vector body, remainder lanes, a later block) and whatever
-    # its neighbours do (runs that reach the end of the path early leave idle lanes); a run
-    # alone takes the one-lane RK4, its stages in registers, which must give the same bits
+    # its neighbours do (runs that reach the end of the path early leave idle lanes)
     from usvlos._engine import BLOCK
     n = BLOCK + 6
     path = ul.paths.Waypoints([(0, 0), (80, 0), (80, 80)], turn_radius=10.0)

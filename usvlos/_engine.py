@@ -438,40 +438,6 @@ def _lane_derivatives(vp, Z, src, b):
         Z[R_d0 * PITCH + b], Z[R_d1 * PITCH + b], Z[R_d2 * PITCH + b], Z[R_psi_d * PITCH + b])
 
 
-@numba.njit(cache=CACHE, error_model="numpy", inline="always")
-def _rk4_lane0(vp, Z, h):
-    """:func:`_rk4_block` for lane 0 alone, its stages kept in registers: the same operations
-    in the same order (the same bits), about 12 % faster than a lane loop of one."""
-    h2 = 0.5 * h
-    s2 = Z[(R_S + 2) * PITCH]
-    s3 = Z[(R_S + 3) * PITCH]
-    s4 = Z[(R_S + 4) * PITCH]
-    s5 = Z[(R_S + 5) * PITCH]
-    s6 = Z[(R_S + 6) * PITCH]
-    s7 = Z[(R_S + 7) * PITCH]
-    n1c = Z[R_n1c * PITCH]
-    n2c = Z[R_n2c * PITCH]
-    cn = Z[R_cn * PITCH]
-    ce = Z[R_ce * PITCH]
-    d0 = Z[R_d0 * PITCH]
-    d1 = Z[R_d1 * PITCH]
-    d2 = Z[R_d2 * PITCH]
-    pd = Z[R_psi_d * PITCH]
-    a = _vessel_derivatives(vp, s2, s3, s4, s5, s6, s7, n1c, n2c, cn, ce, d0, d1, d2, pd)
-    b = _vessel_derivatives(vp, s2 + h2 * a[2], s3 + h2 * a[3], s4 + h2 * a[4], s5 + h2 * a[5],
-                            s6 + h2 * a[6], s7 + h2 * a[7], n1c, n2c, cn, ce, d0, d1, d2, pd)
-    c = _vessel_derivatives(vp, s2 + h2 * b[2], s3 + h2 * b[3], s4 + h2 * b[4], s5 + h2 * b[5],
-                            s6 + h2 * b[6], s7 + h2 * b[7], n1c, n2c, cn, ce, d0, d1, d2, pd)
-    d = _vessel_derivatives(vp, s2 + h * c[2], s3 + h * c[3], s4 + h * c[4], s5 + h * c[5],
-                            s6 + h * c[6], s7 + h * c[7], n1c, n2c, cn, ce, d0, d1, d2, pd)
-    bad = 0.0
-    for j in range(8):
-        x = Z[(R_S + j) * PITCH] + h / 6.0 * (((a[j] + 2.0 * b[j]) + 2.0 * c[j]) + d[j])
-        Z[(R_S + j) * PITCH] = x
-        bad += 0.0 if math.isfinite(x) else 1.0
-    Z[R_bad * PITCH] = bad
-
-
 @numba.njit(cache=CACHE, error_model="numpy")
 def _rk4_block(vp, Z, nb, h):
     """One classical Runge-Kutta step of lanes ``0..nb-1`` of the workspace, inputs held.
@@ -481,9 +447,6 @@ def _rk4_block(vp, Z, nb, h):
     instructions, several runs per instruction (``nb <= BLOCK`` must be visible to it).
     """
     h2 = 0.5 * h
-    if nb == 1:                        # one lane (one run): the same step, stages in registers
-        _rk4_lane0(vp, Z, h)
-        return
     nb = min(nb, BLOCK)                # the bound lets the compiler prove lanes apart
     for b in range(nb):
         d = _lane_derivatives(vp, Z, R_S, b)

@@ -5,7 +5,8 @@ dt = 0.05 s, guidance and control at 10 Hz, 300 s runs (6,000 steps) on a waypoi
 long enough that no run ends early.
 
 Prints:
-- one run, logging every quantity to a DataFrame (us per step);
+- one run, logging every quantity to a DataFrame (us per step), and where its time goes:
+  Python set-up and DataFrame, the RK4 step alone, the guidance turns;
 - a batch of N = 1,000 runs (us per run-step) returning metrics only (``log=False``: the loop
   accumulates them), on both cores and on one (the parallel speed-up), and with the full log;
 - the cost per run-step for N = 1, 10, 100, 1,000, 10,000 runs and for durations of 100, 300
@@ -24,12 +25,14 @@ least disturbed by other load). Run: ``make bench`` or ``python benchmarks/bench
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import subprocess
 import sys
 import time
 import tracemalloc
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -192,6 +195,35 @@ def _batch_law(n):
                               k=rng.uniform(0.1, 1.0, n), r_min=rng.uniform(0.0, 2.0, n))
 
 
+def one_run_parts(otter, law, repeat):
+    """Where a single run's time goes: Python around the loop (a run of two steps), the RK4
+    step alone (the loop's vectorised step over one lane, 6,000 times), and the rest of the
+    loop (the run's guidance turns: projection, law, autopilot, log row, metrics)."""
+    short = dict(KW, duration=0.1)
+    set_up = best_of(lambda: ul.simulate(otter, PATH, law, **short).df, repeat)[0]
+    rk4 = importlib.import_module("usvlos._engine")._rk4(type(otter))
+    Z = np.zeros(rk4.N_ROWS * rk4.PITCH)
+    Z[3 * rk4.PITCH] = 1.5                                  # u: under way
+    Z[rk4.R_n1c * rk4.PITCH] = Z[6 * rk4.PITCH] = 80.0     # shaft speeds and commands
+    Z[rk4.R_n2c * rk4.PITCH] = Z[7 * rk4.PITCH] = 75.0
+    step = rk4._rk4_block
+    vp = tuple(float(v) for v in otter.params())
+
+    @numba.njit
+    def steps(vp, Z, n, dt):
+        for _ in range(n):
+            step(vp, Z, 1, dt)
+
+    steps(vp, Z.copy(), 10, KW["dt"])
+    t_rk4 = best_of(lambda: steps(vp, Z.copy(), STEPS, KW["dt"]), repeat)[0]
+    whole = best_of(lambda: ul.simulate(otter, PATH, law, **KW).df, repeat)[0]
+    print(f"  of which: Python set-up and DataFrame {set_up * 1e3:.2f} ms per call "
+          f"({set_up / STEPS * 1e6:.3f} us/step), RK4 step {t_rk4 / STEPS * 1e6:.3f} us/step, "
+          f"guidance turns and the rest of the loop {(whole - set_up - t_rk4) / STEPS * 1e6:.3f} "
+          "us/step (the RK4 of one run cannot be shared with other runs: its latency is the "
+          "floor)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="repeats per timing (best is shown)")
@@ -208,6 +240,7 @@ def main(argv=None):
     best, med, res = best_of(lambda: ul.simulate(otter, PATH, law, **KW).df, args.repeat * 4)
     print(f"one run, full log to a DataFrame: {best / STEPS * 1e6:.3f} us/step "
           f"(median {med / STEPS * 1e6:.3f})")
+    one_run_parts(otter, law, args.repeat * 4)
 
     n = 1000
     batch_law = _batch_law(n)

@@ -19,7 +19,8 @@ Prints:
   such a sweep would take about 250 bytes per run);
 - the two tables are checked to be identical to the last bit.
 
-Run: ``python benchmarks/bench_store.py`` (about two minutes on the 2-core reference machine
+``--distinct`` adds sensor noise, so that every run's metrics differ (the harder case for
+the store: no value repeats). Run: ``python benchmarks/bench_store.py`` (about two minutes on the 2-core reference machine
 when it is not shared).
 """
 
@@ -99,7 +100,14 @@ def metadata_size(folder, n_values):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=2, help="runs of each sweep (default 2)")
+    ap.add_argument("--distinct", action="store_true",
+                    help="add sensor noise (0.1 m, 0.005 rad), so that every run's metrics "
+                         "differ (without it, k has no effect on a straight line and a metric "
+                         "column holds about 20 distinct values, which the store formats once)")
     args = ap.parse_args()
+    global SCENARIO
+    if args.distinct:
+        SCENARIO = SCENARIO.replace(noise=ul.SensorNoise(0.1, 0.005))
     n_runs = GRID["k"].size * GRID["delta"].size * len(SEEDS)
     print(f"usvlos {ul.__version__}; sweep of {n_runs:,} runs of {SCENARIO.nsteps} steps "
           f"(Otter + VFALOS, {SCENARIO.duration:.0f} s), chunk size "

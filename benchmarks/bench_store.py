@@ -20,8 +20,8 @@ Prints:
 - the two tables are checked to be identical to the last bit.
 
 ``--distinct`` adds sensor noise, so that every run's metrics differ (the harder case for
-the store: no value repeats). Run: ``python benchmarks/bench_store.py`` (about two minutes on the 2-core reference machine
-when it is not shared).
+the store: no value repeats). Run: ``python benchmarks/bench_store.py`` (about two minutes
+on the 2-core reference machine when it is not shared).
 """
 
 from __future__ import annotations

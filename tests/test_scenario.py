@@ -201,3 +201,10 @@ def test_integer_seed_arrays_are_checked_as_a_whole(seeds, got):
         ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)), seed=seeds)
     ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)),
                 seed=np.array([0, 2 ** 63 - 1]))
+
+
+@pytest.mark.parametrize("seeds", [[1, True], (0, False), [2, np.True_]])
+def test_a_bool_among_seeds_is_refused(seeds):
+    # numpy makes [1, True] an int64 array: a list's entries are checked one by one
+    with pytest.raises(ValueError, match=r"seed=.* must be an integer .*\(got (np\.)?(True|False)_?\)"):
+        ul.Scenario(vessel=ul.vessels.Otter(), path=ul.paths.Line((0, 0), (50, 0)), seed=seeds)

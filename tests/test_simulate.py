@@ -116,7 +116,6 @@ def test_batch_equals_runs_one_by_one(otter, current30):
     assert list(m["run"]) == [0, 1, 2] and list(m["k"]) == list(ks)
 
 
-
 def test_a_run_does_not_depend_on_its_block(otter, current30):
     # the loop advances BLOCK runs side by side with a vectorised RK4 step: a run gives the
     # same bits wherever it sits (vector body, remainder lanes, a later block) and whatever
@@ -133,6 +132,7 @@ def test_a_run_does_not_depend_on_its_block(otter, current30):
     for i in (0, 5, 17, BLOCK - 1, BLOCK, n - 1):
         one = ul.simulate(otter, path, g.VFALOS(k=k[i]), initial=dict(y=y0[i]), **kw)
         np.testing.assert_array_equal(batch.run(i).to_numpy(), one.run(0).to_numpy())
+
 
 def test_same_seed_same_numbers_other_seed_other_numbers(otter):
     kw = dict(duration=60.0, speed=1.5, noise=ul.SensorNoise(0.5, 0.02),

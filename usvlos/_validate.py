@@ -101,13 +101,11 @@ def as_real_array(name, value):
     if raw.size == 0:
         raise ValueError(f"{name}={value!r} is empty; a number or a non-empty array is required")
     if raw.dtype.kind in "iu":
-        big = (raw > _EXACT_INT) | (raw < -_EXACT_INT)
-    elif raw.dtype.kind == "O":
-        big = np.array([isinstance(v, numbers.Integral) and abs(v) > _EXACT_INT
-                        for v in raw.ravel()])
-    else:
-        big = np.zeros(1, dtype=bool)
-    if big.any():                              # float() would round them, silently
+        big = bool(((raw > _EXACT_INT) | (raw < -_EXACT_INT)).any())
+    else:                                      # floats: False; objects: Python ints
+        big = raw.dtype.kind == "O" and any(isinstance(v, numbers.Integral) and abs(v) > _EXACT_INT
+                                            for v in raw.ravel())
+    if big:                                    # float() would round them, silently
         raise ValueError(f"{name}={value!r} holds integers beyond 2**53 in magnitude, which "
                          "are not all exact as floats; give the value as a float")
     try:

@@ -64,10 +64,10 @@ def _check_seed(seed):
         raise refused() from None
     if raw.ndim > 1 or raw.size == 0:
         raise refused()
-    if raw.dtype.kind in "iu" and raw.size > 1:   # an integer array: checked as a whole
-        if (raw < 0).any() or (raw.dtype.kind == "u" and (raw >= SEED_LIMIT).any()):
-            bad = raw[(raw < 0) | (raw.astype(np.uint64) >= SEED_LIMIT)][0]
-            raise refused(f" (got {bad.item()!r})")
+    if isinstance(seed, np.ndarray) and raw.dtype.kind in "iu":   # checked as a whole (a
+        bad = (raw < 0) | (raw >= SEED_LIMIT)      # list goes below: [1, True] is int64 too)
+        if bad.any():
+            raise refused(f" (got {raw[bad][0].item()!r})")
         return
     elems = list(seed) if isinstance(seed, (list, tuple)) else raw.ravel().tolist()
     for v in elems:                            # Python ints: exact, whatever the dtype

@@ -544,6 +544,12 @@ def test_rows_are_written_exactly_as_pandas_writes_them():
     })
     data = sw._csv_bytes(frame)
     assert data == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
+    for part in (frame[["run", "seed"]], frame[["x"]], frame[["y", "run"]],
+                 pd.DataFrame({"u": np.array([0, 2 ** 64 - 1], dtype=np.uint64)}), frame[:0]):
+        assert sw._csv_bytes(part) == part.to_csv(header=False, index=False,
+                                                  lineterminator="\n").encode()
+    with pytest.raises(TypeError, match="a column of dtype bool"):   # pandas: True, not 1.0
+        sw._csv_bytes({"run": np.arange(2), "ok": np.array([True, False])})
     back = pd.read_csv(sw.io.BytesIO(data), header=None, names=list(frame.columns),
                        dtype={c: ("int64" if c in ("run", "seed") else "float64")
                               for c in frame.columns})
@@ -810,11 +816,16 @@ def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
     a = np.concatenate([a, -a, rounded, 10.0 ** exps.astype(float), [
         0.0, -0.0, np.nan, np.inf, -np.inf, 5e-324, -5e-324, 1.7976931348623157e308, 0.1, 1e16,
         1e-4, np.nextafter(1e-4, 0.0), 1e-5, 1e-10, np.nextafter(1e-10, 0.0), 123456789.0]])
-    want = ["" if x != x else repr(x) for x in a.tolist()]
+    want = "".join(("" if x != x else repr(x)) + "\n" for x in a.tolist()).encode()
     assert sw._orjson is not None                                 # a dependency of usvlos
-    assert sw._float_texts(a) == want
-    frame = pd.DataFrame({"run": np.arange(a.size), "v": a, "w": a[::-1].copy()})
+    assert sw._csv_bytes({"v": a}) == want
+    ordered = a.copy()
+    rng.shuffle(a)                               # odd values spread over rows and blocks
+    frame = pd.DataFrame({"run": np.arange(a.size), "v": a, "w": a[::-1].copy(),
+                          "seed": np.arange(a.size) * 7, "u": np.roll(a, 3),
+                          "x": np.roll(a, 11)})
     fast = sw._csv_bytes(frame)
     assert fast == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
+    assert sw._csv_bytes({c: frame[c].to_numpy() for c in frame.columns}) == fast
     monkeypatch.setattr(sw, "_orjson", None)
-    assert sw._float_texts(a) == want and sw._csv_bytes(frame) == fast
+    assert sw._csv_bytes({"v": ordered}) == want and sw._csv_bytes(frame) == fast

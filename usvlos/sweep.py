@@ -95,6 +95,7 @@ import time
 import warnings
 from pathlib import Path
 
+import numba
 import numpy as np
 import pandas as pd
 from tqdm import tqdm
@@ -680,8 +681,8 @@ class _MemoryStore:
         self.columns = columns
         self.frames = {}
 
-    def write(self, index, frame):
-        self.frames[index] = frame
+    def write(self, index, data):
+        self.frames[index] = pd.DataFrame(data)
 
     def flush(self):
         pass
@@ -695,27 +696,106 @@ class _MemoryStore:
         pass
 
 
-def _csv_bytes(frame):
-    """The rows of ``frame`` as CSV bytes, exactly as ``frame.to_csv(header=False,
+def _csv_bytes(columns):
+    """The rows of a table as CSV bytes, exactly as pandas' ``to_csv(header=False,
     index=False, lineterminator="\\n")`` writes them (integers in decimal, floats as their
-    shortest round-trip ``repr``, NaN as an empty field) but many times faster: each
-    distinct value of a column is formatted once (found by hashing its bits: -0.0 is not
-    0.0), by :func:`_float_texts`."""
-    fields = []
-    for name in frame.columns:
-        a = frame[name].to_numpy()
-        if a.dtype.kind in "iu":
-            fields.append(list(map(str, a.tolist())))
-            continue
-        a = np.ascontiguousarray(a, dtype=np.float64)
-        codes, bits = pd.factorize(a.view(np.int64))
-        if 2 * bits.size <= a.size:
-            text = np.array(_float_texts(np.ascontiguousarray(bits).view(np.float64)),
-                            dtype=object)
-            fields.append(text[codes].tolist())
-        else:
-            fields.append(_float_texts(a))
-    return ("\n".join(map(",".join, zip(*fields))) + "\n").encode("ascii")
+    shortest round-trip ``repr``, NaN as an empty field), but many times faster.
+
+    ``columns`` is a DataFrame, or a mapping of names to 1-D integer or float arrays of one
+    length. Each run of adjacent columns of one kind (integer or float) is one 2-D block,
+    written by orjson in one call; :func:`_interleave` then lays the blocks' rows side by
+    side, NaN (orjson's ``null``) as an empty field, and the fields orjson spells otherwise
+    than ``repr`` (see ``_REPR_BELOW``) in ``repr``'s spelling. Without orjson every field
+    is written by ``str`` or ``repr``: the same bytes.
+    """
+    if isinstance(columns, pd.DataFrame):
+        arrays = [columns[c].to_numpy() for c in columns.columns]
+    else:
+        arrays = [np.asarray(a) for a in columns.values()]
+    for a in arrays:
+        if a.dtype.kind not in "iuf":
+            raise TypeError(f"cannot write a column of dtype {a.dtype} (integer or float)")
+    n = arrays[0].shape[0] if arrays else 0
+    if _orjson is None or n == 0 or any(a.dtype.kind == "u" for a in arrays):
+        return _csv_bytes_slowly(arrays)
+    blocks, start = [], 0
+    for j in range(1, len(arrays) + 1):
+        if j == len(arrays) or _is_int(arrays[j]) != _is_int(arrays[start]):
+            kind = np.int64 if _is_int(arrays[start]) else np.float64
+            blocks.append(np.column_stack([np.asarray(a, dtype=kind)
+                                           for a in arrays[start:j]]))
+            start = j
+    texts = [_orjson.dumps(b, option=_orjson.OPT_SERIALIZE_NUMPY) for b in blocks]
+    widths = np.array([b.shape[1] for b in blocks], dtype=np.int64)
+    starts = np.cumsum([0] + [len(t) for t in texts[:-1]], dtype=np.int64) + 2   # past "[["
+    patch = np.full((n, len(arrays)), -1, dtype=np.int64)
+    spelled = []
+    col = 0
+    for b in blocks:
+        if b.dtype.kind == "f":
+            mag = np.abs(b)
+            odd = np.isinf(b) | ((mag < _REPR_BELOW) & (mag > 0.0))
+            for i, j in zip(*(ix.tolist() for ix in np.nonzero(odd))):
+                patch[i, col + j] = len(spelled)
+                spelled.append(float.__repr__(float(b[i, j])).encode("ascii"))
+        col += b.shape[1]
+    offsets = np.cumsum([0] + [len(s) for s in spelled], dtype=np.int64)
+    out = _interleave(np.frombuffer(b"".join(texts), dtype=np.uint8), starts, widths, n,
+                      patch, np.frombuffer(b"".join(spelled) or b" ", dtype=np.uint8), offsets)
+    return out.tobytes()
+
+
+def _csv_bytes_slowly(arrays):
+    """:func:`_csv_bytes` by `str` and `repr` alone (without orjson, or for uint64)."""
+    rows = zip(*(a.tolist() if _is_int(a) else map(_float_text, a.astype(np.float64).tolist())
+                 for a in arrays))
+    return "".join(",".join(map(str, row)) + "\n" for row in rows).encode("ascii")
+
+
+def _is_int(a):
+    return a.dtype.kind in "iu"
+
+
+_COMMA, _CLOSE, _NEWLINE, _NULL = ord(","), ord("]"), ord("\n"), ord("n")
+
+
+@numba.njit(cache=True)
+def _interleave(text, starts, widths, n, patch, spelled, offsets):
+    """Lay side by side the rows of blocks written by orjson (``[[a,b],[c,d]]`` each, one
+    after the other in ``text``; block ``b``'s first field at ``starts[b]``, ``widths[b]``
+    fields a row): fields joined by commas, rows ended by newlines, ``null`` written as an
+    empty field, and field ``(i, j)`` replaced by ``spelled[offsets[k]:offsets[k + 1]]``
+    where ``k = patch[i, j] >= 0``."""
+    out = np.empty(text.size + spelled.size + n, dtype=np.uint8)
+    pos = starts.copy()
+    o = 0
+    for i in range(n):
+        col = 0
+        for b in range(widths.size):
+            q = pos[b]
+            for _ in range(widths[b]):
+                s = o
+                c = text[q]
+                while c != _COMMA and c != _CLOSE:
+                    out[o] = c
+                    o += 1
+                    q += 1
+                    c = text[q]
+                k = patch[i, col]
+                if k >= 0:
+                    o = s
+                    for m in range(offsets[k], offsets[k + 1]):
+                        out[o] = spelled[m]
+                        o += 1
+                elif o - s == 4 and out[s] == _NULL:
+                    o = s
+                out[o] = _COMMA
+                o += 1
+                col += 1
+                q += 1                          # past the "," or the "]"
+            pos[b] = q + 2                      # past ",[" (or "]" and beyond, at the end)
+        out[o - 1] = _NEWLINE
+    return out[:o]
 
 
 def _float_text(x):
@@ -729,17 +809,6 @@ def _float_text(x):
 # Those few take repr, so the bytes are the same with or without orjson (a test compares
 # the two on every magnitude); without orjson every float takes repr.
 _REPR_BELOW = 1e-4                           # nonzero magnitudes below this: repr's spelling
-
-
-def _float_texts(a):
-    """The floats of the 1-D float64 array ``a`` as ``repr`` writes them, NaN as ``""``."""
-    if _orjson is None or a.size == 0:
-        return [_float_text(x) for x in a.tolist()]
-    out = _orjson.dumps(a, option=_orjson.OPT_SERIALIZE_NUMPY).decode("ascii")[1:-1].split(",")
-    mag = np.abs(a)
-    for j in np.flatnonzero(~np.isfinite(a) | ((mag < _REPR_BELOW) & (mag > 0.0))).tolist():
-        out[j] = _float_text(float(a[j]))
-    return out
 
 
 def _write_json(path, obj, description_text=None):
@@ -1058,8 +1127,11 @@ class _CsvStore:
     def done(self):
         return frozenset(c["index"] for c in self.chunks)
 
-    def write(self, index, frame):
-        data = _csv_bytes(frame)
+    def write(self, index, data):
+        """Append the rows of ``data`` (a mapping of the columns to arrays) and their
+        manifest record."""
+        frame = pd.DataFrame(data)
+        data = _csv_bytes(data)
         _write_all(self.fd, data, self.end)
         record = {"index": int(index), "offset": self.end, "nbytes": len(data),
                   "rows": len(frame), "sha256": hashlib.sha256(data).hexdigest()}
@@ -1313,7 +1385,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
             data["seed"] = seeds[r % n_seeds]
             for j, m in enumerate(METRICS):
                 data[m] = metrics[:, j]
-            st.write(i, pd.DataFrame(data))
+            st.write(i, data)
             bar.update(r.size)
 
         n_done = sum(runs_of(i).size for i in done)

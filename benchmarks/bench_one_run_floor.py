@@ -54,17 +54,18 @@ def _rebuilt(fn, **names):
     return numba.njit(**options)(new)
 
 
-def engine_without_crossflow():
-    """The VFALOS loop for the 3-DOF vessel, its model's cross-flow drag set to zero."""
-    f3dof = _rebuilt(V._f3dof, _crossflow=_no_crossflow)
+def engine_without_crossflow(crossflow=_no_crossflow, tag="no_crossflow"):
+    """The VFALOS loop for the 3-DOF vessel, its model's cross-flow drag set to zero (or
+    computed by ``crossflow``: the real one gives the loop of usvlos, a test checks)."""
+    f3dof = _rebuilt(V._f3dof, _crossflow=crossflow)
     derivatives = _rebuilt(V.Vessel3DOF.derivatives, _f3dof=f3dof)
     vessel = types.SimpleNamespace(derivatives=derivatives, after_step=None)
     src = (_engine._RK4_HEADER.format(vessel="no cross-flow", cache=False,
                                       constants="\n".join(_engine._workspace_constants()))
            + _engine._RK4_TEMPLATE)
-    rk4 = _engine._load("bench_floor_rk4", src, False, _VESSEL=vessel)
+    rk4 = _engine._load(f"bench_floor_rk4_{tag}", src, False, _VESSEL=vessel)
     law, cls = ul.guidance.VFALOS, V.Vessel3DOF
-    return _engine._load("bench_floor_loop", _engine._source(law, cls, False), False,
+    return _engine._load(f"bench_floor_loop_{tag}", _engine._source(law, cls, False), False,
                          _LAW=law, _VESSEL=cls, _ACTUATE=_engine.resolve(cls.actuation),
                          _RK4=rk4._rk4_block)
 

@@ -545,7 +545,9 @@ def test_rows_are_written_exactly_as_pandas_writes_them():
     data = sw._csv_bytes(frame)
     assert data == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
     for part in (frame[["run", "seed"]], frame[["x"]], frame[["y", "run"]],
-                 pd.DataFrame({"u": np.array([0, 2 ** 64 - 1], dtype=np.uint64)}), frame[:0]):
+                 pd.DataFrame({"u": np.array([0, 2 ** 64 - 1], dtype=np.uint64)}), frame[:0],
+                 pd.DataFrame({"i": np.array([2 ** 63 - 1, -2 ** 63, -1, 2 ** 53 + 1]),
+                               "x": [np.inf, -0.0, 1e-7, np.nan]})):
         assert sw._csv_bytes(part) == part.to_csv(header=False, index=False,
                                                   lineterminator="\n").encode()
     with pytest.raises(TypeError, match="a column of dtype bool"):   # pandas: True, not 1.0

@@ -681,8 +681,8 @@ class _MemoryStore:
         self.columns = columns
         self.frames = {}
 
-    def write(self, index, data):
-        self.frames[index] = pd.DataFrame(data)
+    def write(self, index, columns):
+        self.frames[index] = pd.DataFrame(columns)
 
     def flush(self):
         pass
@@ -746,7 +746,7 @@ def _csv_bytes(columns):
 
 
 def _csv_bytes_slowly(arrays):
-    """:func:`_csv_bytes` by `str` and `repr` alone (without orjson, or for uint64)."""
+    """:func:`_csv_bytes` by ``str`` and ``repr`` alone (without orjson, or for uint64)."""
     rows = zip(*(a.tolist() if _is_int(a) else map(_float_text, a.astype(np.float64).tolist())
                  for a in arrays))
     return "".join(",".join(map(str, row)) + "\n" for row in rows).encode("ascii")
@@ -1127,11 +1127,11 @@ class _CsvStore:
     def done(self):
         return frozenset(c["index"] for c in self.chunks)
 
-    def write(self, index, data):
-        """Append the rows of ``data`` (a mapping of the columns to arrays) and their
+    def write(self, index, columns):
+        """Append the rows of ``columns`` (a mapping of the columns to arrays) and their
         manifest record."""
-        frame = pd.DataFrame(data)
-        data = _csv_bytes(data)
+        frame = pd.DataFrame(columns)
+        data = _csv_bytes(columns)
         _write_all(self.fd, data, self.end)
         record = {"index": int(index), "offset": self.end, "nbytes": len(data),
                   "rows": len(frame), "sha256": hashlib.sha256(data).hexdigest()}

@@ -166,3 +166,23 @@ def test_only_the_cli_figures_command_imports_the_paper_subpackage():
 def test_every_module_imports_only_existing_usvlos_modules(module):
     for target, _, line in GRAPH[module]:
         assert target in MODULES, f"{module}:{line} imports {target}, which does not exist"
+
+
+def test_every_tracked_file_of_the_package_data_ships_in_the_wheel():
+    """A file under usvlos/data that pyproject's package-data does not list would be left out
+    of an installed usvlos (a stray copy of a result table once sat there, stale)."""
+    import fnmatch
+    import subprocess
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    conf = tomllib.loads((root / "pyproject.toml").read_text())
+    globs = conf["tool"]["setuptools"]["package-data"]["usvlos"]
+    tracked = subprocess.run(["git", "ls-files", "usvlos/data"], cwd=root, capture_output=True,
+                             text=True, check=True).stdout.split()
+    assert tracked, "no package data found"
+    left_out = [f for f in tracked
+                if not any(fnmatch.fnmatch(f[len("usvlos/"):], g) for g in globs)]
+    assert left_out == []

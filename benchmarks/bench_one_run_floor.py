@@ -3,8 +3,9 @@
 A lone run is one chain of dependent arithmetic: each RK4 stage needs the previous one, and
 each guidance turn needs the state the RK4 step just made and gives the commands the next
 step uses. Nothing of one run can be done side by side with the rest of it, so its time is
-the latency of that chain, not its arithmetic (a batch of runs shares every instruction and
-is about 5x cheaper per run-step).
+the latency of that chain, not its arithmetic (a batch advances several runs per vector
+instruction while each waits on its own chain: about 0.06 us per run-step on the two cores,
+against about 0.3 us per step for one run).
 
 This script measures one run of the benchmark's scenario (``bench_simulate.py``) with the
 loop as it is, and with the same loop compiled with a model whose cross-flow drag (the

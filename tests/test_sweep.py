@@ -8,8 +8,10 @@ import json
 import os
 import pickle
 import re
+import signal
 import subprocess
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -67,11 +69,11 @@ def counted(monkeypatch):
 
     def job(*args):
         calls.append(args[-1])                      # first run of the chunk
-        if counted.interrupt_at is not None and len(calls) == counted.interrupt_at:
+        if counted.interrupt is not None and counted.interrupt(len(calls), args[-1]):
             raise KeyboardInterrupt
         return real(*args)
 
-    counted.interrupt_at = None
+    counted.interrupt = None                        # (calls so far, first run) -> Ctrl-C?
     counted.calls = calls
     monkeypatch.setattr(sw, "_run_chunk", job)
     return counted
@@ -133,21 +135,21 @@ def test_store_round_trips_exactly_and_a_complete_store_runs_nothing(reference, 
     assert meta["description"]["grid"] == [[k, v] for k, v in GRID.items()]
     counted.calls.clear()
     again = run(store=store)                                  # chunk size read from the store
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     pd.testing.assert_frame_equal(again, reference, check_exact=True)
 
 
 def test_an_interrupted_sweep_resumes_and_computes_only_the_missing_chunks(reference,
                                                                            tmp_path, counted):
     store = tmp_path / "s.csv"
-    counted.interrupt_at = 3                                  # Ctrl-C during the third chunk
+    counted.interrupt = lambda n, run: run == 20              # Ctrl-C during the third chunk
     with pytest.raises(KeyboardInterrupt):
         run(store=store, chunk_size=10)
     assert [c["index"] for c in manifest(store)] == [0, 1]
-    counted.interrupt_at = None
+    counted.interrupt = None
     counted.calls.clear()
     t = run(store=store)
-    assert counted.calls == [20, 30]                          # chunks 2 and 3 only
+    assert sorted(counted.calls) == [20, 30]                          # chunks 2 and 3 only
     same(t, reference)
 
 
@@ -161,14 +163,14 @@ def test_a_truncated_or_corrupt_chunk_is_discarded_and_recomputed(reference, tmp
     counted.calls.clear()
     with pytest.warns(UserWarning, match=r"discarding chunks \[3\]"):
         t = run(store=store)
-    assert counted.calls == [30]
+    assert sorted(counted.calls) == [30]
     same(t, reference)
 
     store.write_bytes(data + b"31,0.2,3.0,0.0,3,1.5")        # a chunk in flight, not in manifest
     counted.calls.clear()
     with pytest.warns(UserWarning, match="bytes of an incomplete chunk"):
         t = run(store=store)
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     assert store.read_bytes() == data
     same(t, reference)
 
@@ -180,7 +182,7 @@ def test_a_truncated_or_corrupt_chunk_is_discarded_and_recomputed(reference, tmp
     counted.calls.clear()
     with pytest.warns(UserWarning, match=r"discarding chunks \[1, 2, 3\]"):
         t = run(store=store)
-    assert counted.calls == [10, 20, 30]
+    assert sorted(counted.calls) == [10, 20, 30]
     same(t, reference)
 
     store.write_bytes(b"")                                    # emptied: header rewritten
@@ -212,7 +214,7 @@ def test_a_store_of_another_sweep_is_refused(tmp_path, counted, change, what):
     before = store.read_bytes()
     with pytest.raises(ValueError, match=re.escape(f"store={str(store)!r}") + ".*" + what):
         run(store=store, **change)
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     assert store.read_bytes() == before
 
 
@@ -340,7 +342,7 @@ def test_bad_arguments_are_refused_before_any_run(tmp_path, counted, kw, match):
     kw.setdefault("store", tmp_path / "never.csv")
     with pytest.raises(ValueError, match=match):
         run(**kw)
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     assert list(tmp_path.iterdir()) == []                     # the store was not touched
 
 
@@ -425,7 +427,7 @@ def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp
     monkeypatch.setattr(sw.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
     monkeypatch.setattr(sw, "_FSYNC_SECONDS", 1e9)            # only at creation and the end
     store = tmp_path / "s.csv"
-    counted.interrupt_at = 20
+    counted.interrupt = lambda n, run: run == 19              # the 20th of 36 chunks
     with pytest.raises(KeyboardInterrupt):
         run(store=store, chunk_size=1)                        # 36 chunks
     assert replaced == ["s.csv.manifest", "s.csv.meta.json"]  # once each, at creation
@@ -443,10 +445,10 @@ def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp
         end += c["nbytes"]
     assert end == len(data)
     replaced.clear()
-    counted.interrupt_at = None
+    counted.interrupt = None
     counted.calls.clear()
     t = run(store=store)
-    assert counted.calls == list(range(19, 36))
+    assert sorted(counted.calls) == list(range(19, 36))
     assert replaced == [] and (tmp_path / "s.csv.meta.json").read_bytes() == meta
     assert [c["index"] for c in manifest(store)] == list(range(36))
     same(t, reference)
@@ -466,7 +468,7 @@ def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path,
     counted.calls.clear()
     with pytest.warns(UserWarning, match=r"discarding \d+ bytes of an incomplete chunk"):
         t = run(store=store)
-    assert counted.calls == [30]
+    assert sorted(counted.calls) == [30]
     assert store.read_bytes() == data and mpath.read_bytes() == b"".join(lines)
     same(t, reference)
 
@@ -474,14 +476,14 @@ def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path,
     counted.calls.clear()                                     # a bad record: cut from there
     with pytest.warns(UserWarning, match=r"bytes of an incomplete chunk"):
         t = run(store=store)
-    assert counted.calls == [10, 20, 30]
+    assert sorted(counted.calls) == [10, 20, 30]
     same(t, reference)
 
     mpath.unlink()                                            # lost: every row is recomputed
     counted.calls.clear()
     with pytest.warns(UserWarning, match=r"bytes of an incomplete chunk"):
         run(store=store)
-    assert counted.calls == [0, 10, 20, 30]
+    assert sorted(counted.calls) == [0, 10, 20, 30]
     assert store.read_bytes() == data and mpath.read_bytes() == b"".join(lines)
 
     # killed after the metadata, before the header: resumed without a word
@@ -492,6 +494,41 @@ def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path,
         warnings.simplefilter("error")
         same(run(store=store), reference)
     assert store.read_bytes() == data
+
+
+def test_ctrl_c_stops_a_sweep_on_threads_and_it_resumes(reference, tmp_path):
+    """A real SIGINT (Ctrl-C) to a sweep whose chunks run on two threads: it stops with
+    KeyboardInterrupt soon, the store holds whole chunks in chunk order, and the resumed
+    sweep equals the reference."""
+    store = tmp_path / "c.csv"
+    mpath = Path(str(store) + ".manifest")
+    script = ("import sys, time\n"
+              f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+              "import test_sweep as t\n"
+              "real = t.sw._run_chunk\n"
+              "def job(*args):\n"
+              "    time.sleep(0.05)\n"
+              "    return real(*args)\n"
+              "t.sw._run_chunk = job\n"
+              "t.sw._chunk_threads = lambda n: 2\n"
+              "t.run(store=sys.argv[1], chunk_size=1)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script, str(store)],
+                            stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if mpath.exists() and mpath.read_bytes().count(b"\n") > 4:
+                break
+            time.sleep(0.002)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode != 0 and b"KeyboardInterrupt" in err
+    indices = [c["index"] for c in manifest(store)]
+    assert 4 <= len(indices) < N_RUNS and indices == list(range(len(indices)))
+    same(run(store=store), reference)
 
 
 def test_sigkill_at_any_moment_leaves_a_store_that_resumes(reference, tmp_path):
@@ -604,7 +641,7 @@ def test_a_format_1_store_is_read_and_converted_when_it_must_be_written(referenc
     files = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     counted.calls.clear()
     t = run(store=store)                                      # complete: read as it is
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     pd.testing.assert_frame_equal(t, reference, check_exact=True)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == files
 
@@ -612,7 +649,7 @@ def test_a_format_1_store_is_read_and_converted_when_it_must_be_written(referenc
     Path(str(store) + ".meta.json").write_text(json.dumps(meta, indent=1))
     store.write_bytes(data[:last["offset"]])
     t = run(store=store)
-    assert counted.calls == [30]
+    assert sorted(counted.calls) == [30]
     same(t, reference)
     new = json.loads(Path(str(store) + ".meta.json").read_text())
     assert new["format_version"] == 2 and "chunks" not in new
@@ -661,7 +698,7 @@ def test_a_complete_store_is_read_without_write_access(reference, tmp_path, monk
     monkeypatch.setattr(sw.os, "open", read_only_open)
     counted.calls.clear()
     t = run(store=store)
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     pd.testing.assert_frame_equal(t, reference, check_exact=True)
     assert ("s.csv", os.O_RDONLY) in opened
     assert not any(flags & WRITE_FLAGS for _, flags in opened)
@@ -676,7 +713,7 @@ def test_a_complete_store_is_read_without_write_access(reference, tmp_path, monk
         run(store=store)
     with pytest.raises(ValueError, match=r"new.csv' cannot be created: " + os.strerror(code)):
         run(store=tmp_path / "new.csv")
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == files
 
 
@@ -730,7 +767,7 @@ def test_store_paths_that_are_folders_or_under_a_file_are_refused(tmp_path, coun
                                                        f"{str(tmp_path / 'file')!r} is a file, "
                                                        "not a folder")):
             run(store=store)
-    assert counted.calls == []
+    assert sorted(counted.calls) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv", "file", "m.csv.meta.json"]
 
 
@@ -738,7 +775,7 @@ def test_store_paths_that_are_folders_or_under_a_file_are_refused(tmp_path, coun
 # Large sweeps, on/off parameters
 
 def test_a_large_sweep_warns_of_its_size_and_time_before_it_starts(counted):
-    counted.interrupt_at = 3                                  # stop at the first chunk
+    counted.interrupt = lambda n, run: n >= 3                 # stop at the first chunk
     grid = dict(k=np.linspace(0.1, 1.0, 50), delta=np.linspace(2.0, 9.0, 50))
     with pytest.warns(UserWarning, match=(
             r"a large sweep: grid x seeds = 50 k x 50 delta x 2000 seeds = 5,000,000 runs of "
@@ -748,19 +785,19 @@ def test_a_large_sweep_warns_of_its_size_and_time_before_it_starts(counted):
         with pytest.raises(KeyboardInterrupt):
             run(grid=grid, seeds=range(2000), fixed=dict(r_min=1.0, gamma=0.002))
     # the calibration (one run, then 249 x 801 <= 200,000 run-steps) came before any chunk
-    assert counted.calls == [0, 0, 0]
+    assert counted.calls[:2] == [0, 0] and len(counted.calls) >= 3
     message = str(record[0].message)
     cost = float(re.search(r"([0-9.]+) us per run-step", message).group(1)) * 1e-6
     value, unit = re.search(r"estimated ([0-9.]+) (min|h)", message).groups()
     minutes = float(value) * (60 if unit == "h" else 1)
     assert minutes == pytest.approx(5e6 * 801 * cost / 60, rel=0.001, abs=3.0)   # 0.1 h shown
     assert 0.01e-6 < cost < 50e-6                             # s per run-step, any machine
-    counted.interrupt_at = None
+    counted.interrupt = None
     counted.calls.clear()
     with warnings.catch_warnings():
         warnings.simplefilter("error")                        # a small sweep: no warning,
         run(grid=dict(delta=[4.0]), seeds=[0])                # no calibration
-    assert counted.calls == [0]
+    assert sorted(counted.calls) == [0]
 
 
 def test_a_sweep_the_calibration_finds_short_is_not_announced(counted, monkeypatch):
@@ -768,7 +805,7 @@ def test_a_sweep_the_calibration_finds_short_is_not_announced(counted, monkeypat
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         run(chunk_size=12)
-    assert counted.calls == [0, 0, 0, 12, 24]                 # 1 run, then all 36 timed
+    assert sorted(counted.calls) == [0, 0, 0, 12, 24]                 # 1 run, then all 36 timed
 
 
 def test_an_on_off_parameter_is_swept_as_booleans():
@@ -831,3 +868,28 @@ def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
     assert sw._csv_bytes({c: frame[c].to_numpy() for c in frame.columns}) == fast
     monkeypatch.setattr(sw, "_orjson", None)
     assert sw._csv_bytes({"v": ordered}) == want and sw._csv_bytes(frame) == fast
+
+
+def test_chunks_run_on_threads_are_written_in_chunk_order(reference, tmp_path, monkeypatch,
+                                                          counted):
+    """Without an executor, the chunks run one per core at a time; the store still gets them
+    in chunk order, so that the same sweep writes the same bytes."""
+    monkeypatch.setattr(sw.numba, "get_num_threads", lambda: 2)
+    assert [sw._chunk_threads(n) for n in (1, 3, 4, 100)] == [1, 1, 2, 2]
+    threads = set()
+    counted_job = sw._run_chunk
+
+    def job(*args):
+        threads.add((threading.current_thread().name, args[-2]))   # (thread, parallel)
+        return counted_job(*args)
+
+    monkeypatch.setattr(sw, "_run_chunk", job)
+    a = run(store=tmp_path / "a.csv", chunk_size=5)
+    b = run(store=tmp_path / "b.csv", chunk_size=5)
+    same(a, reference)
+    same(b, reference)
+    assert len(threads) >= 2 and {p for _, p in threads} == {False}   # pool threads, 1 core each
+    assert sorted(counted.calls) == sorted(list(range(0, N_RUNS, 5)) * 2)   # each chunk twice
+    assert [c["index"] for c in manifest(tmp_path / "a.csv")] == list(range(8))
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    assert (tmp_path / "a.csv.manifest").read_bytes() == (tmp_path / "b.csv.manifest").read_bytes()

@@ -3,8 +3,8 @@
 :func:`sweep` runs the full Cartesian product of a grid of law parameters times a list of
 seeds on one :class:`~usvlos.simulate.Scenario` and returns one row of metrics per run. The
 runs are cut into chunks, each simulated as ONE batch call of :func:`usvlos.simulate`
-(with ``log=False``: the loop accumulates the metrics, no log is kept), either in this process (the numba
-kernel spreads a chunk over the cores) or on any :class:`concurrent.futures.Executor`
+(with ``log=False``: the loop accumulates the metrics, no log is kept), either in this
+process (on all its cores: see Parallelism) or on any :class:`concurrent.futures.Executor`
 (a ``ProcessPoolExecutor``, or ``client.get_executor()`` of a dask.distributed client).
 
 Run order
@@ -16,9 +16,10 @@ Run order
 
 Store (``store="NAME.csv"``), format 2
     Three files. ``NAME.csv`` holds the rows: a header written once, then the chunks appended
-    in the order they complete (columns ``run``, the grid parameters, ``seed``, the metrics;
-    floats written exactly, ``repr``-style, NaN as an empty field: the bytes pandas'
-    ``to_csv`` writes, so ``pandas.read_csv`` reads the table back to the last bit).
+    in chunk order (on an executor, in the order they complete; columns ``run``, the grid
+    parameters, ``seed``, the metrics; floats written exactly, ``repr``-style, NaN as an
+    empty field: the bytes pandas' ``to_csv`` writes, so ``pandas.read_csv`` reads the table
+    back to the last bit).
     ``NAME.csv.meta.json`` is written ONCE, when the store is created: the format, the
     fingerprint, the columns, ``n_runs``, the chunk size and the canonical description of the
     sweep (every field of the scenario, vessel, path segments, current, controller ... as
@@ -62,24 +63,27 @@ Size
 
 Failures
     A run whose state becomes non-finite stops the sweep with :class:`SweepError` naming the
-    run and its parameters; the chunks completed so far stay in the store.
+    run and its parameters; the chunks written so far stay in the store.
 
 Parallelism
-    With ``executor=None`` (the default) the chunks run one after another in this process and
-    the simulator shares each over every core numba may use (one thread per core). A chunk sent to an
-    executor runs the serial kernel instead (one thread per task whatever the worker's numba
-    settings, the same effect as ``numba.set_num_threads(1)`` in each worker and safe in
-    forked workers), so a pool of P processes uses P cores without oversubscription; a thread
-    pool gains nothing (the kernel holds the GIL). On the 2-core reference machine (shared
-    with other jobs) a sweep of 10,000 runs of 300 s took 10.4 s at best, 12.6 s median, in
-    this process and 10.2 s at best, 16.9 s median, on a ``ProcessPoolExecutor(2)`` (seven
-    runs each), the pool using 12 % more CPU time (18.8 s against 21.0 s, median) for its
-    processes and pickling; the tables were identical to the last bit. Hence the default;
-    executors pay off with more cores or machines (dask.distributed).
+    With ``executor=None`` (the default) the chunks run in this process on every core numba
+    may use: one chunk per core at a time, each on one thread running the serial kernel
+    (which releases the GIL), so that no core waits for another at the end of each chunk;
+    their rows are written in chunk order all the same. With fewer than two chunks per core
+    the chunks run one after another and the simulator shares each chunk's runs over the
+    cores instead. A chunk sent to an executor also runs the serial kernel (one thread per
+    task whatever the worker's numba settings, the same effect as
+    ``numba.set_num_threads(1)`` in each worker and safe in forked workers), so a pool of P
+    processes uses P cores without oversubscription. On the 2-core reference machine
+    (shared with other jobs) a sweep of 10,000 runs of 300 s took 4.2 s at best and 4.5 s
+    median with a chunk per core, against 5.0 and 6.1 s with each chunk shared over the
+    cores (five interleaved runs each, 2026-12-15); the tables were identical to the last
+    bit. Executors pay off with more cores or machines (dask.distributed).
 """
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures as cf
 import dataclasses
 import errno
@@ -100,6 +104,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from usvlos import _engine
 from usvlos._engine import STATUS
 from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
@@ -560,6 +565,19 @@ def _check_law_values(cls, fixed, names, P, path):
             raise ValueError(f"grid: {cls.name} rejects the combination {combo} (with fixed "
                              f"{fixed}): {e}") from None
     build(P.T)                           # pragma: no cover - rejected as a whole only
+
+
+def _chunk_threads(n_chunks):
+    """Threads to run a sweep's chunks on in this process: one per core (numba's thread
+    count), when there are at least two chunks per thread (otherwise the last chunks would
+    leave cores idle: the runs of each chunk are then shared over the cores instead)."""
+    threads = numba.get_num_threads()
+    return threads if n_chunks >= 2 * threads else 1
+
+
+def _result(queued):
+    i, fut = queued
+    return i, fut.result()
 
 
 def default_chunk_size(scenario, n_runs):
@@ -1254,7 +1272,9 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         read without write access. Its parent directory is created. None: keep the results
         in memory only.
     executor : concurrent.futures.Executor, optional
-        None (default): run the chunks in this process, the kernel using all cores.
+        None (default): run the chunks in this process on all cores (a chunk per core at
+        a time, or each chunk's runs shared over the cores when there are fewer than two
+        chunks per core); written in chunk order.
         Otherwise the chunks are submitted to it (``ProcessPoolExecutor``, a dask client's
         ``get_executor()``, ...) and written as they complete.
     progress : bool
@@ -1393,9 +1413,26 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                         lambda m: _run_chunk(*job_of(np.arange(m), True)))
         with tqdm(total=n_runs, initial=n_done, unit="run", desc=f"sweep {cls.name}",
                   file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
-            if executor is None:
+            threads = _chunk_threads(len(todo)) if executor is None else 1
+            if executor is None and threads == 1:
                 for i in todo:
                     finish(i, _run_chunk(*job(i, True)))
+            elif executor is None:
+                # one chunk per core at a time, each on one thread: no core waits for the
+                # other at the end of every chunk; written in chunk order (the same bytes)
+                _engine.engine(cls, type(scenario.vessel))     # its loop loaded once
+                with cf.ThreadPoolExecutor(threads) as pool:
+                    queued = collections.deque()             # two chunks a thread in flight
+                    try:
+                        for i in todo:
+                            queued.append((i, pool.submit(_run_chunk, *job(i, False))))
+                            if len(queued) == 2 * threads:
+                                finish(*_result(queued.popleft()))
+                        while queued:
+                            finish(*_result(queued.popleft()))
+                    finally:
+                        for _, fut in queued:
+                            fut.cancel()
             else:
                 futures = {}
                 try:

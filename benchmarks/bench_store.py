@@ -11,8 +11,9 @@ Prints:
   of this process: the machine is shared, and CPU time is the figure least disturbed by the
   other jobs), and the store's overhead in percent of the in-memory time;
 - the time spent in the stores' own methods during those sweeps (the in-memory store's and
-  the CSV store's; wall time, which includes waiting for the disk, and the calling thread's
-  CPU time), the store's overhead least disturbed by the other jobs of a shared machine;
+  the CSV store's; the calling thread's CPU time, the store's overhead least disturbed by the
+  other jobs of a shared machine, and wall time, which includes waiting for the disk and for
+  a core: the chunks run on threads of their own meanwhile);
 - what the store adds per run, split into its parts (formatting the rows, hashing them);
 - reading the complete store again (nothing is simulated);
 - the size of the store's metadata for a grid of a million values (written once; the rows of
@@ -143,8 +144,10 @@ def main():
                   "(best)   [target: at most +10 %]")
 
         # the A/B difference is at the mercy of the other jobs on a shared machine; the time
-        # spent in the stores' own methods (in the main thread, while no run is simulated; CPU
-        # time of that thread, and wall time, which includes waiting for fsync) much less so
+        # spent in the stores' own methods much less so: the main thread's CPU time in them,
+        # and their wall time, which includes waiting for fsync and, since the main thread
+        # writes while the chunks run on threads of their own, waiting for a core (that wall
+        # time overlaps the runs: the end-to-end figures above are what it costs)
         for j, clock in enumerate(("wall", "CPU")):
             m_own = min(o[0][j] for o in own)
             c_own = min(o[1][j] for o in own)

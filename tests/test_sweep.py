@@ -856,7 +856,8 @@ def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
         0.0, -0.0, np.nan, np.inf, -np.inf, 5e-324, -5e-324, 1.7976931348623157e308, 0.1, 1e16,
         1e-4, np.nextafter(1e-4, 0.0), 1e-5, 1e-10, np.nextafter(1e-10, 0.0), 123456789.0]])
     want = "".join(("" if x != x else repr(x)) + "\n" for x in a.tolist()).encode()
-    assert sw._orjson is not None                                 # a dependency of usvlos
+    csv = importlib.import_module("usvlos._csv")
+    assert csv._orjson is not None                                # a dependency of usvlos
     assert sw._csv_bytes({"v": a}) == want
     ordered = a.copy()
     rng.shuffle(a)                               # odd values spread over rows and blocks
@@ -866,7 +867,7 @@ def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
     fast = sw._csv_bytes(frame)
     assert fast == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
     assert sw._csv_bytes({c: frame[c].to_numpy() for c in frame.columns}) == fast
-    monkeypatch.setattr(sw, "_orjson", None)
+    monkeypatch.setattr(csv, "_orjson", None)
     assert sw._csv_bytes({"v": ordered}) == want and sw._csv_bytes(frame) == fast
 
 

@@ -33,6 +33,7 @@ import importlib
 import math
 import shutil
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -51,7 +52,8 @@ GRID = dict(k=np.linspace(0.1, 1.0, 100), delta=np.linspace(2.0, 12.0, 200))
 SEEDS = list(range(10))
 
 
-STORE_SECONDS = {}     # wall and this thread's CPU time in the methods of each store class
+STORE_SECONDS = {}     # wall and CPU time in the methods of each store class, every thread
+_LOCK = threading.Lock()
 
 
 def _timed(cls, name):
@@ -62,14 +64,15 @@ def _timed(cls, name):
         try:
             return real(self, *args, **kwargs)
         finally:
-            wall, cpu = STORE_SECONDS.get(cls.__name__, (0.0, 0.0))
-            STORE_SECONDS[cls.__name__] = (wall + time.perf_counter() - t0,
-                                           cpu + time.thread_time() - c0)
+            with _LOCK:                      # rows() runs on the threads of the chunks
+                wall, cpu = STORE_SECONDS.get(cls.__name__, (0.0, 0.0))
+                STORE_SECONDS[cls.__name__] = (wall + time.perf_counter() - t0,
+                                               cpu + time.thread_time() - c0)
     setattr(cls, name, method)
 
 
 for _cls in (sw._MemoryStore, sw._CsvStore):
-    for _name in ("open", "write", "flush", "read", "close"):
+    for _name in ("open", "rows", "write", "flush", "read", "close"):
         if hasattr(_cls, _name):
             _timed(_cls, _name)
 
@@ -144,19 +147,21 @@ def main():
                   "(best)   [target: at most +10 %]")
 
         # the A/B difference is at the mercy of the other jobs on a shared machine; the time
-        # spent in the stores' own methods much less so: the main thread's CPU time in them,
-        # and their wall time, which includes waiting for fsync and, since the main thread
-        # writes while the chunks run on threads of their own, waiting for a core (that wall
-        # time overlaps the runs: the end-to-end figures above are what it costs)
+        # spent in the stores' own methods much less so: their CPU time (summed over the
+        # threads: the rows are formatted on the threads of the chunks, written by the main
+        # thread), and their wall time, which includes waiting for fsync and for a core (it
+        # overlaps the runs: the end-to-end figures above are what the store costs)
         for j, clock in enumerate(("wall", "CPU")):
             m_own = min(o[0][j] for o in own)
             c_own = min(o[1][j] for o in own)
             ref = min(t[j] for t in mem)
-            print(f"{clock:4s} time in the stores' own methods (open, write, flush, read, close; "
-                  f"best): in memory {m_own:.2f} s, with a store {c_own:.2f} s: the store adds "
+            print(f"{clock:4s} time in the stores' own methods (open, rows, write, flush, read, "
+                  f"close; best): in memory {m_own:.2f} s, with a store {c_own:.2f} s: the "
+                  "store adds "
                   f"{c_own - m_own:.2f} s = {100 * (c_own - m_own) / ref:.1f} % of the in-memory "
-                  f"sweep's {ref:.2f} s, {1e6 * (c_own - m_own) / n_runs:.1f} us per run   "
-                  "[target: at most 10 %]")
+                  f"sweep's {ref:.2f} s, {1e6 * (c_own - m_own) / n_runs:.1f} us per run"
+                  + ("   [target: at most 10 %]" if clock == "CPU" else
+                     " (summed over the threads, overlapping the runs)"))
 
         # the store's own work, timed alone on the table of the sweep
         frame = table_sto.reset_index()

@@ -90,7 +90,7 @@ def _is_int(a):
 _COMMA, _CLOSE, _NEWLINE, _NULL = ord(","), ord("]"), ord("\n"), ord("n")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _interleave(text, starts, widths, n, patch, spelled, offsets):
     """Lay side by side the rows of blocks written by orjson (``[[a,b],[c,d]]`` each, one
     after the other in ``text``; block ``b``'s first field at ``starts[b]``, ``widths[b]``

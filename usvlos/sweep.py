@@ -571,11 +571,6 @@ def _chunk_threads(n_chunks):
     return threads if n_chunks >= 2 * threads else 1
 
 
-def _result(queued):
-    i, fut = queued
-    return i, fut.result()
-
-
 def default_chunk_size(scenario, n_runs):
     """The chunk size :func:`sweep` uses when ``chunk_size=None``.
 
@@ -695,7 +690,10 @@ class _MemoryStore:
         self.columns = columns
         self.frames = {}
 
-    def write(self, index, columns):
+    def rows(self, columns):
+        return None
+
+    def write(self, index, columns, rows=None):
         self.frames[index] = pd.DataFrame(columns)
 
     def flush(self):
@@ -1026,11 +1024,15 @@ class _CsvStore:
     def done(self):
         return frozenset(c["index"] for c in self.chunks)
 
-    def write(self, index, columns):
-        """Append the rows of ``columns`` (a mapping of the columns to arrays) and their
-        manifest record."""
+    def rows(self, columns):
+        """The rows of ``columns`` as the store writes them (any thread may format them)."""
+        return _csv_bytes(columns)
+
+    def write(self, index, columns, rows=None):
+        """Append the rows of ``columns`` (a mapping of the columns to arrays; ``rows``,
+        their :meth:`rows` if already formatted) and their manifest record."""
         frame = pd.DataFrame(columns)
-        data = _csv_bytes(columns)
+        data = self.rows(columns) if rows is None else rows
         _write_all(self.fd, data, self.end)
         record = {"index": int(index), "offset": self.end, "nbytes": len(data),
                   "rows": len(frame), "sha256": hashlib.sha256(data).hexdigest()}
@@ -1274,7 +1276,7 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         def job(i, parallel):
             return job_of(runs_of(i), parallel)
 
-        def finish(i, metrics):
+        def columns_of(i, metrics):
             r = runs_of(i)
             metrics = np.asarray(metrics, dtype=float)
             if metrics.shape != (r.size, len(METRICS)):
@@ -1286,8 +1288,19 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
             data["seed"] = seeds[r % n_seeds]
             for j, m in enumerate(METRICS):
                 data[m] = metrics[:, j]
-            st.write(i, data)
-            bar.update(r.size)
+            return data
+
+        def finish(i, metrics):
+            write(i, columns_of(i, metrics))
+
+        def write(i, data, rows=None):
+            st.write(i, data, rows)
+            bar.update(data["run"].size)
+
+        def on_thread(i):
+            """A chunk's run and its rows' formatting, on a thread of the pool."""
+            data = columns_of(i, _run_chunk(*job(i, False)))
+            return data, st.rows(data)
 
         n_done = sum(runs_of(i).size for i in done)
         _announce_large(shape, n_runs, n_runs - n_done, len(columns), scenario,
@@ -1306,11 +1319,13 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                     queued = collections.deque()             # two chunks a thread in flight
                     try:
                         for i in todo:
-                            queued.append((i, pool.submit(_run_chunk, *job(i, False))))
+                            queued.append((i, pool.submit(on_thread, i)))
                             if len(queued) == 2 * threads:
-                                finish(*_result(queued.popleft()))
+                                i_done, fut = queued.popleft()
+                                write(i_done, *fut.result())
                         while queued:
-                            finish(*_result(queued.popleft()))
+                            i_done, fut = queued.popleft()
+                            write(i_done, *fut.result())
                     finally:
                         for _, fut in queued:
                             fut.cancel()

@@ -9,6 +9,8 @@ last bit and a store's bytes do not depend on how they were written.
 
 from __future__ import annotations
 
+import itertools
+
 import numba
 import numpy as np
 import pandas as pd
@@ -49,13 +51,9 @@ def csv_bytes(columns):
     n = arrays[0].shape[0] if arrays else 0
     if _orjson is None or n == 0 or any(a.dtype.kind == "u" for a in arrays):
         return _csv_bytes_slowly(arrays)
-    blocks, start = [], 0
-    for j in range(1, len(arrays) + 1):
-        if j == len(arrays) or _is_int(arrays[j]) != _is_int(arrays[start]):
-            kind = np.int64 if _is_int(arrays[start]) else np.float64
-            blocks.append(np.column_stack([np.asarray(a, dtype=kind)
-                                           for a in arrays[start:j]]))
-            start = j
+    blocks = [np.column_stack([a.astype(np.int64 if whole else np.float64, copy=False)
+                               for a in run])
+              for whole, run in itertools.groupby(arrays, key=_is_int)]
     texts = [_orjson.dumps(b, option=_orjson.OPT_SERIALIZE_NUMPY) for b in blocks]
     widths = np.array([b.shape[1] for b in blocks], dtype=np.int64)
     starts = np.cumsum([0] + [len(t) for t in texts[:-1]], dtype=np.int64) + 2   # past "[["
@@ -72,7 +70,7 @@ def csv_bytes(columns):
         col += b.shape[1]
     offsets = np.cumsum([0] + [len(s) for s in spelled], dtype=np.int64)
     out = _interleave(np.frombuffer(b"".join(texts), dtype=np.uint8), starts, widths, n,
-                      patch, np.frombuffer(b"".join(spelled) or b" ", dtype=np.uint8), offsets)
+                      patch, np.frombuffer(b"".join(spelled), dtype=np.uint8), offsets)
     return out.tobytes()
 
 

@@ -1307,11 +1307,21 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                         lambda m: _run_chunk(*job_of(np.arange(m), True)))
         with tqdm(total=n_runs, initial=n_done, unit="run", desc=f"sweep {cls.name}",
                   file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
-            threads = _chunk_threads(len(todo)) if executor is None else 1
-            if executor is None and threads == 1:
+            threads = _chunk_threads(len(todo))     # without an executor
+            if executor is not None:
+                futures = {}
+                try:
+                    for i in todo:
+                        futures[executor.submit(_run_chunk, *job(i, False))] = i
+                    for fut in cf.as_completed(futures):
+                        finish(futures[fut], fut.result())
+                finally:
+                    for fut in futures:
+                        fut.cancel()
+            elif threads == 1:
                 for i in todo:
                     finish(i, _run_chunk(*job(i, True)))
-            elif executor is None:
+            else:
                 # one chunk per core at a time, each on one thread: no core waits for the
                 # other at the end of every chunk; written in chunk order (the same bytes)
                 _engine.engine(cls, type(scenario.vessel))     # its loop loaded once
@@ -1329,16 +1339,6 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                     finally:
                         for _, fut in queued:
                             fut.cancel()
-            else:
-                futures = {}
-                try:
-                    for i in todo:
-                        futures[executor.submit(_run_chunk, *job(i, False))] = i
-                    for fut in cf.as_completed(futures):
-                        finish(futures[fut], fut.result())
-                finally:
-                    for fut in futures:
-                        fut.cancel()
         st.flush()
         table = st.read()
     finally:

@@ -66,7 +66,7 @@ __all__ = [
     "ARC",
     "ssa",
     "Projection", "PathPoint",
-    "Line", "Circle", "Waypoints", "SampledCurve",
+    "Line", "Circle", "Waypoints", "SampledCurve", "HermitePath", "chord_rows", "makima_slopes",
     "lawnmower", "project", "MIN_LENGTH",
 ]
 
@@ -714,6 +714,76 @@ def _arc_row(cx, cy, rad, lam, th0, sweep):
     return r
 
 
+def chord_rows(starts, ends, g_start, g_end):
+    """The segment table of a curve given as chords with their end tangents.
+
+    Each chord ``starts[i] -> ends[i]`` becomes a LINE row whose tangent runs from
+    ``g_start[i]`` to ``g_end[i]`` (interpolated linearly in arc length) and whose constant
+    curvature is the chord curvature ``kappa_i = 2 sin(dgamma / 2) / |chord|``,
+    ``dgamma = ssa(g_end[i] - g_start[i])`` (0 when ``|dgamma| < 1e-12`` rad): the mean
+    curvature over the chord, exact for a circular arc. This is how
+    :class:`SampledCurve` and :class:`HermitePath` build their tables; a new sampled
+    path type calls it with its own samples and tangents.
+
+    Parameters
+    ----------
+    starts, ends : array_like, shape (m, 2)
+        Start and end points of the chords (NED, m); ``ends[i]`` is normally ``starts[i + 1]``.
+    g_start, g_end : array_like, shape (m,)
+        Path-tangential angle at the start and at the end of each chord (rad).
+
+    Returns
+    -------
+    segments : numpy.ndarray, shape (m, NCOL)
+        The read-only segment table (see the module docstring).
+    length : float
+        Total arc length (m): the sum of the chord lengths.
+
+    Examples
+    --------
+    >>> th = np.linspace(0.0, np.pi / 2, 31)           # a quarter of a 10 m circle
+    >>> pts = np.c_[10 * np.cos(th), 10 * np.sin(th)]
+    >>> tangent = th + np.pi / 2                          # clockwise: azimuth + 90 deg
+    >>> seg, length = chord_rows(pts[:-1], pts[1:], tangent[:-1], tangent[1:])
+    >>> print(f"{seg[:, KAPPA].min():.6f} {seg[:, KAPPA].max():.6f} {length:.4f}")
+    0.100000 0.100000 15.7062
+    """
+    starts = np.asarray(starts, dtype=np.float64)
+    nxt = np.asarray(ends, dtype=np.float64)
+    m = starts.shape[0]
+    if starts.shape != (m, 2) or nxt.shape != (m, 2) or m == 0:
+        raise ValueError(f"starts and ends must both have shape (m, 2) with m >= 1; they have "
+                         f"{starts.shape} and {nxt.shape}")
+    d = nxt - starts
+    c = np.hypot(d[:, 0], d[:, 1])
+    short = np.flatnonzero(~(c >= MIN_LENGTH))
+    if short.size:
+        j = int(short[0])
+        raise ValueError(f"chord {j} is {c[j]:.3g} m long; chords must be at least MIN_LENGTH = "
+                         f"{MIN_LENGTH:g} m")
+    g = ssa(np.asarray(g_start, dtype=np.float64))
+    g_end = ssa(np.asarray(g_end, dtype=np.float64))
+    if g.shape != (m,) or g_end.shape != (m,):
+        raise ValueError(f"g_start and g_end must have shape ({m},); they have {g.shape} and "
+                         f"{g_end.shape}")
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(g_end))):
+        raise ValueError("g_start and g_end must be finite angles (rad)")
+    dg = ssa(g_end - g)
+    dg = np.where(np.abs(dg) < _ANGLE_EPS, 0.0, dg)
+    kappa = 2.0 * np.sin(dg / 2.0) / c
+    seg = np.zeros((m, NCOL))
+    seg[:, KIND] = LINE
+    seg[:, LEN] = c
+    seg[:, X0] = starts[:, 0]
+    seg[:, Y0] = starts[:, 1]
+    seg[:, X1] = nxt[:, 0]
+    seg[:, Y1] = nxt[:, 1]
+    seg[:, G0] = g
+    seg[:, G1] = np.where(dg == 0.0, g, g_end)
+    seg[:, KAPPA] = kappa
+    return _finalize(seg)
+
+
 def _as_xy(name, value):
     if np.size(value) == 0 and isinstance(value, (list, tuple, np.ndarray)):
         return np.asarray(value, dtype=np.float64)          # an empty batch: empty results
@@ -1335,7 +1405,6 @@ class SampledCurve(_PathBase):
             starts = pts[:-1]
             nxt = pts[1:]
         d = nxt - starts
-        c = np.hypot(d[:, 0], d[:, 1])
         h = np.arctan2(d[:, 1], d[:, 0])
         m = h.shape[0]
         if closed:
@@ -1361,22 +1430,7 @@ class SampledCurve(_PathBase):
                 g[0] = g[1] = h[0]
             g_end = g[1:]
             g = g[:m]
-        g = ssa(g)
-        g_end = ssa(g_end)
-        dg = ssa(g_end - g)
-        dg = np.where(np.abs(dg) < _ANGLE_EPS, 0.0, dg)
-        kappa = 2.0 * np.sin(dg / 2.0) / c
-        seg = np.zeros((m, NCOL))
-        seg[:, KIND] = LINE
-        seg[:, LEN] = c
-        seg[:, X0] = starts[:, 0]
-        seg[:, Y0] = starts[:, 1]
-        seg[:, X1] = nxt[:, 0]
-        seg[:, Y1] = nxt[:, 1]
-        seg[:, G0] = g
-        seg[:, G1] = np.where(dg == 0.0, g, g_end)
-        seg[:, KAPPA] = kappa
-        seg, length = _finalize(seg)
+        seg, length = chord_rows(starts, nxt, g, g_end)
         object.__setattr__(self, "points", ring if closed else pts)
         object.__setattr__(self, "closed", closed)
         object.__setattr__(self, "segments", seg)
@@ -1430,6 +1484,223 @@ class SampledCurve(_PathBase):
         return (f"SampledCurve(n_points={self.points.shape[0]}, closed={self.closed!r}, "
                 f"nseg={self.nseg}, length={self.length:.6g})")
 
+
+
+def makima_slopes(t, v):
+    """Slopes of the modified Akima (makima) interpolant of ``v(t)`` at its knots.
+
+    Akima's weighted mean of the neighbouring secant slopes ``delta_i = (v_{i+1} - v_i) /
+    (t_{i+1} - t_i)``, with the "modified" weights of makima (Akima 1970; Moler 2019, as in
+    MATLAB's and Octave's ``makima`` and in Fossen's MSS ``hermiteSpline.m``)::
+
+        d_i = (w_{i+1} delta_{i-1} + w_{i-1} delta_i) / (w_{i+1} + w_{i-1})
+        w_{i+1} = |delta_{i+1} - delta_i| + |delta_{i+1} + delta_i| / 2
+        w_{i-1} = |delta_{i-1} - delta_{i-2}| + |delta_{i-1} + delta_{i-2}| / 2
+
+    The secants are extended past each end by linear extrapolation (``delta_{-1} =
+    2 delta_0 - delta_1``, ...); where both weights vanish (four equal zero secants) the
+    slope is 0. Two knots give the straight line.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Strictly increasing knots, ``n >= 2``.
+    v : array_like, shape (n,)
+        Values at the knots.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> print(makima_slopes([0, 1, 2, 3], [0, 1, 2, 3]))     # a line keeps its slope
+    [1. 1. 1. 1.]
+    >>> print(makima_slopes([0, 1, 2, 3, 4], [0, 0, 1, 1, 1]))  # flat after the step
+    [-0.375  0.5    0.     0.     0.   ]
+    """
+    t = np.asarray(t, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    n = t.shape[0]
+    if t.shape != (n,) or v.shape != (n,) or n < 2:
+        raise ValueError(f"t and v must be 1-D of one length n >= 2; their shapes are {t.shape} "
+                         f"and {v.shape}")
+    if not np.all(np.diff(t) > 0.0):
+        raise ValueError("t must be strictly increasing")
+    delta = np.diff(v) / np.diff(t)
+    if n == 2:
+        return np.array([delta[0], delta[0]])
+    d_m1 = 2.0 * delta[0] - delta[1]
+    d_m2 = 2.0 * d_m1 - delta[0]
+    d_n = 2.0 * delta[-1] - delta[-2]
+    d_n1 = 2.0 * d_n - delta[-1]
+    e = np.concatenate([[d_m2, d_m1], delta, [d_n, d_n1]])     # e[k] = delta_{k-2}
+    w = np.abs(np.diff(e)) + np.abs(e[1:] + e[:-1]) / 2.0     # w[k]: between e[k] and e[k+1]
+    w_left = w[:n]                  # |delta_{i-1} - delta_{i-2}| + ...
+    w_right = w[2:n + 2]            # |delta_{i+1} - delta_i| + ...
+    left = e[1:n + 1]               # delta_{i-1}
+    right = e[2:n + 2]              # delta_i
+    total = w_left + w_right
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = (w_right * left + w_left * right) / total
+    return np.where(total == 0.0, 0.0, d)
+
+
+def _hermite_eval(t, v, d, tq, interval):
+    """Cubic Hermite value, first and second derivative at ``tq`` (in ``interval``)."""
+    h = t[interval + 1] - t[interval]
+    u = (tq - t[interval]) / h
+    v0, v1 = v[interval], v[interval + 1]
+    m0, m1 = d[interval] * h, d[interval + 1] * h
+    u2 = u * u
+    u3 = u2 * u
+    val = ((2 * u3 - 3 * u2 + 1) * v0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * v1
+           + (u3 - u2) * m1)
+    dval = ((6 * u2 - 6 * u) * v0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * v1
+            + (3 * u2 - 2 * u) * m1) / h
+    ddval = ((12 * u - 6) * v0 + (6 * u - 4) * m0 + (-12 * u + 6) * v1 + (6 * u - 2) * m1) / (h * h)
+    return val, dval, ddval
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class HermitePath(_PathBase):
+    """C1 cubic Hermite path through waypoints with makima tangents (MSS ``hermiteSpline``).
+
+    ``x(w)`` and ``y(w)`` are each the modified Akima (makima, :func:`makima_slopes`)
+    interpolant of the waypoints' coordinates over a path parameter ``w``, as in Fossen's
+    MSS (``hermiteSpline.m``, followed by ``ALOSpsiHermite.m``): the path goes through every
+    waypoint with a continuous tangent; its curvature is continuous inside each leg and
+    jumps at a waypoint where the neighbouring legs bend differently (a cubic Hermite
+    path is C1, not C2). Compared with a cubic spline it undulates less; straight runs of
+    collinear waypoints stay straight. Where both slopes vanish at a waypoint (a corner
+    between two pairs of collinear waypoints, as MSS's ``SIMotter.m`` makes by adding the
+    legs' midpoints) the curve stops there: that waypoint is a sharp corner of the path,
+    as in :class:`Waypoints` without fillets. makima interpolates each coordinate on its
+    own, so it is not a geometric fit: through 37 samples of a circle its curvature ranges
+    from 0.08 to 2.1 times the circle's (it flattens where a coordinate peaks); its mean
+    curvature between waypoints is within 25 % of it.
+
+    The curve is sampled so that no chord exceeds ``spacing`` and tabulated as LINE rows
+    with its exact tangents at the samples and the chord curvature between them
+    (:func:`chord_rows`), so that the projection, every law and the vector-field offset
+    use it like any other path.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Waypoints (NED, m), ``n >= 2``, consecutive points at least :data:`MIN_LENGTH`
+        apart. Kept on the object (read-only float array).
+    spacing : float
+        Longest chord of the table (m), > 0; default 0.5 m.
+    parametrization : {"uniform", "chord"}
+        ``"uniform"`` (default, as MSS): the waypoints are equally spaced in ``w``.
+        ``"chord"``: ``w`` is the cumulative straight-line distance between waypoints
+        (less overshoot where legs differ much in length).
+
+    Attributes
+    ----------
+    waypoint_s : numpy.ndarray, shape (n,)
+        Arc length of each waypoint along the path (m); the first is 0, the last ``length``.
+
+    Raises
+    ------
+    ValueError
+        Bad points or spacing; a parametrization other than the two; a cusp (the
+        interpolant stops or turns back between two waypoints: the message names them).
+
+    Examples
+    --------
+    >>> hp = HermitePath([(0, 0), (50, 0), (100, 0)])           # collinear: a straight line
+    >>> print(f"{hp.length:.6f} {hp.max_curvature:.1e}")
+    100.000000 0.0e+00
+    >>> hp = HermitePath([(0, 0), (0, 200), (150, 200)])        # a rounded corner, to port
+    >>> print(f"{hp.waypoint_s[1]:.2f} {hp.point_at(hp.waypoint_s[1]).y:.6f}")
+    203.29 200.000000
+    """
+
+    points: np.ndarray
+    spacing: float = 0.5
+    parametrization: str = "uniform"
+    segments: np.ndarray = field(init=False)
+    closed: bool = field(init=False)
+    length: float = field(init=False)
+    waypoint_s: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        pts = _points_array("points", self.points)
+        spacing = _finite_float("spacing", self.spacing, positive=True)
+        if self.parametrization not in ("uniform", "chord"):
+            raise ValueError(f"parametrization={self.parametrization!r} must be 'uniform' or "
+                             "'chord'")
+        n = pts.shape[0]
+        legs = np.hypot(*np.diff(pts, axis=0).T)
+        if self.parametrization == "uniform":
+            w = np.arange(n, dtype=np.float64)
+        else:
+            w = np.concatenate([[0.0], np.cumsum(legs)])
+        dx = makima_slopes(w, pts[:, 0])
+        dy = makima_slopes(w, pts[:, 1])
+        fine = 256
+        ws, knot_rows = [], [0]
+        for i in range(n - 1):
+            u = np.linspace(w[i], w[i + 1], fine + 1)
+            xf = _hermite_eval(w, pts[:, 0], dx, u, i)[0]
+            yf = _hermite_eval(w, pts[:, 1], dy, u, i)[0]
+            chord = float(np.max(np.hypot(np.diff(xf), np.diff(yf))))
+            m = max(1, math.ceil(fine * chord / spacing))
+            if m > _MAX_SAMPLES:
+                raise ValueError(f"spacing={spacing!r} m gives over {_MAX_SAMPLES:,} samples on the "
+                                 f"leg from points[{i}] to points[{i + 1}]")
+            ws.append(np.linspace(w[i], w[i + 1], m + 1)[:-1])
+            knot_rows.append(knot_rows[-1] + m)
+        ws.append(w[-1:])
+        wq = np.concatenate(ws)
+        interval = np.minimum(np.searchsorted(w, wq, side="right") - 1, n - 2)
+        x, xd, _ = _hermite_eval(w, pts[:, 0], dx, wq, interval)
+        y, yd, _ = _hermite_eval(w, pts[:, 1], dy, wq, interval)
+        x[np.asarray(knot_rows)] = pts[:, 0]              # the waypoints themselves, exactly
+        y[np.asarray(knot_rows)] = pts[:, 1]
+        speed = np.hypot(xd, yd)
+        knots = np.asarray(knot_rows)
+        stall = speed <= 1e-9 * max(float(np.max(speed)), 1e-300)
+        inner = np.flatnonzero(stall & ~np.isin(np.arange(wq.size), knots))
+        if inner.size:
+            j = int(interval[inner[0]])
+            raise ValueError(f"the Hermite interpolant stops between points[{j}]={_pt(pts[j])} "
+                             f"and points[{j + 1}]={_pt(pts[j + 1])} (its tangent vanishes "
+                             "there); add a waypoint or use parametrization='chord'")
+        g = np.arctan2(yd, xd)
+        g_start, g_end = g[:-1].copy(), g[1:].copy()
+        # a waypoint where both makima slopes vanish (two collinear legs on each side of a
+        # corner, as MSS's SIMotter makes by adding midpoints) is a sharp corner: the curve
+        # arrives along one chord and leaves along the next
+        for k in np.flatnonzero(stall):
+            if k > 0:
+                g_end[k - 1] = math.atan2(y[k] - y[k - 1], x[k] - x[k - 1])
+            if k < wq.size - 1:
+                g_start[k] = math.atan2(y[k + 1] - y[k], x[k + 1] - x[k])
+        turn = np.abs(ssa(g_end - g_start))
+        back = np.flatnonzero(turn >= np.pi / 2)
+        if back.size:
+            j = int(interval[back[0]])
+            raise ValueError(f"the Hermite interpolant turns back between points[{j}]="
+                             f"{_pt(pts[j])} and points[{j + 1}]={_pt(pts[j + 1])}; add a "
+                             "waypoint or use parametrization='chord'")
+        p = np.column_stack([x, y])
+        seg, length = chord_rows(p[:-1], p[1:], g_start, g_end)
+        s_knots = np.concatenate([seg[:, S0], [length]])[np.asarray(knot_rows)]
+        s_knots.flags.writeable = False
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "spacing", spacing)
+        object.__setattr__(self, "segments", seg)
+        object.__setattr__(self, "closed", False)
+        object.__setattr__(self, "length", length)
+        object.__setattr__(self, "waypoint_s", s_knots)
+
+    def __repr__(self):
+        return (f"HermitePath(n_points={self.points.shape[0]}, spacing={self.spacing!r}, "
+                f"parametrization={self.parametrization!r}, nseg={self.nseg}, "
+                f"length={self.length:.6g})")
 
 def project(path, x, y, *, s_prev=None, track=True, back=5.0, ahead=5.0) -> Projection:
     """Project position(s) onto ``path``; same as ``path.project(x, y, ...)``.

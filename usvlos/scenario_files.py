@@ -14,7 +14,7 @@ A scenario file (read with the standard library's ``tomllib``) holds everything 
     [vessel]                  # model = "otter" | "kinematic"; other keys override fields
     model = "otter"
 
-    [path]                    # type = line | circle | waypoints | lawnmower | sampled | mission
+    [path]                    # type = line | circle | waypoints | hermite | lawnmower | sampled | sine | mission
     type = "waypoints"
     points = [[0, 0], [60, 0], [60, 20], [0, 20]]
     turn_radius = 10.0
@@ -232,6 +232,10 @@ def _path(t, where, base):
     if kind == "waypoints":
         _take(t, where, {"points", "turn_radius"}, ("points",))
         return paths.Waypoints(t["points"], turn_radius=t.get("turn_radius"))
+    if kind == "hermite":
+        _take(t, where, {"points", "spacing", "parametrization"}, ("points",))
+        return paths.HermitePath(t["points"], **{k: t[k] for k in ("spacing", "parametrization")
+                                                 if k in t})
     if kind == "lawnmower":
         _take(t, where, {"width", "height", "spacing", "turn_radius", "origin", "heading",
                          "first_turn"}, ("width", "height", "spacing", "turn_radius"))
@@ -263,7 +267,7 @@ def _path(t, where, base):
         _take(t, where, {"file", "turn_radius"}, ("file",))
         return missions.load(base / t["file"]).path(turn_radius=t.get("turn_radius"))
     raise ValueError(f"{where}: type={kind!r} must be one of line, circle, waypoints, "
-                     "lawnmower, sampled, sine, mission")
+                     "hermite, lawnmower, sampled, sine, mission")
 
 
 def _vessel(t, where):

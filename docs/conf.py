@@ -8,18 +8,13 @@ generated from the numpydoc docstrings. The build runs with warnings as errors.
 from __future__ import annotations
 
 import os
-import re as _re
-import shutil
 import sys
 
 # Import the package of this checkout (the Makefile's venv installs it editable anyway).
 _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(_HERE))
+sys.path.insert(0, os.path.join(_HERE, "_ext"))
 os.environ.setdefault("MPLBACKEND", "Agg")
-
-# The API pages are generated on every build (autosummary); start from none, so that the
-# pages of a module that was renamed or removed do not linger as orphans.
-shutil.rmtree(os.path.join(_HERE, "api", "generated"), ignore_errors=True)
 
 import usvlos  # noqa: E402  (after the path is set)
 
@@ -37,6 +32,7 @@ extensions = [
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
     "sphinx-mathjax-offline",       # ships MathJax 3 with the site: math renders offline
+    "api_pages",                    # docs/_ext: one API page per public module, from __all__
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
@@ -52,14 +48,23 @@ nb_output_stderr = "show"
 nb_merge_streams = True
 
 # -- API reference -----------------------------------------------------------------------
-autosummary_generate = True
-autosummary_ignore_module_all = False      # document what __all__ exports, nothing else
-autosummary_imported_members = False
+# The pages are written by docs/_ext/api_pages.py (every name of every public module's
+# __all__, each object documented once, at its home); autosummary only draws their tables.
+autosummary_generate = False
 autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
+
+# Every cross-reference must resolve: an unlinked name fails the build (-W). Only names of
+# third-party packages whose inventories are not available offline are let through.
+nitpicky = True
+nitpick_ignore = [
+    ("py:mod", "xml.etree.ElementTree"),
+    ("py:mod", "xml.parsers.expat"),
+    ("py:class", "concurrent.futures.Executor"),
+]
 
 # -- HTML --------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
@@ -72,52 +77,9 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_static_path = []
-html_sidebars = {"index": [], "getting_started": [], "theory": []}   # single pages: no empty nav
-templates_path = ["_templates"]
+# single pages: no empty navigation sidebar
+html_sidebars = {"index": [], "getting_started": [], "theory": [], "gallery": []}
 html_show_sourcelink = False
 # MathJax 3 from the bundled copy (sphinx-mathjax-offline): SVG output needs no web fonts,
 # so formulas also render from file:// without network access.
 mathjax_path = "mathjax/tex-svg.js"
-
-
-# -- Docstrings: plain-text notation ------------------------------------------------------
-# The docstrings write absolute values as |y_e| and file patterns as data/*.csv in plain
-# text. reStructuredText would read |...| as a substitution and a lone * as the start of
-# emphasis; escape both outside inline literals, roles, literal blocks and doctest blocks.
-_PROTECTED = _re.compile(r"(``.+?``|:[\w:.-]+:`[^`]*`)")
-_GLOB_STAR = _re.compile(r"(?<=/)\*|\*(?=\.\w)")
-
-
-def _escape_plain(text):
-    parts = _PROTECTED.split(text)
-    for j in range(0, len(parts), 2):
-        parts[j] = _GLOB_STAR.sub(r"\\*", parts[j].replace("|", r"\|"))
-    return "".join(parts)
-
-
-def _escape_docstring(app, what, name, obj, options, lines):
-    literal_indent = None
-    doctest = False
-    for i, line in enumerate(lines):
-        body = line.lstrip()
-        indent = len(line) - len(body)
-        if literal_indent is not None:
-            if body and indent <= literal_indent:
-                literal_indent = None
-            else:
-                continue
-        if body.startswith(">>>"):
-            doctest = True
-        if doctest:
-            if not body:
-                doctest = False
-            continue
-        if body.startswith(".. "):
-            continue
-        lines[i] = _escape_plain(line)
-        if line.rstrip().endswith("::"):
-            literal_indent = indent
-
-
-def setup(app):
-    app.connect("autodoc-process-docstring", _escape_docstring)

@@ -1,7 +1,7 @@
 """The batch simulation loop and its result.
 
 One call advances N runs together (a single run is N = 1): the compiled loop of
-:mod:`usvlos._engine` (made for the law and the vessel) runs them without the GIL, in chunks
+``usvlos._engine`` (made for the law and the vessel) runs them without the GIL, in chunks
 shared by one thread per core; each run is a fixed-step RK4 of the continuous vessel dynamics
 at ``dt``, with the guidance law, the speed law and the autopilot sampled every
 ``1 / guidance_rate`` seconds (zero-order hold in between, as on the boat). Nothing in the
@@ -345,11 +345,11 @@ class Result:
         Logged quantities (one contiguous time series per run and column); samples after a
         run's end are NaN. None for a run with ``log=False``.
     status : ndarray, shape (N, len(STATUS))
-        Per run, the columns of :data:`usvlos._engine.STATUS`: step at which the path end
+        Per run, the columns of ``usvlos._engine.STATUS``: step at which the path end
         was reached (-1: not), step of failure (-1: none), number of rows logged, step at
         which the law returned a non-finite heading (-1: never), whether the log ran full.
     loop_metrics : ndarray, shape (N, len(LOOP_METRICS)), or None
-        The metrics the loop accumulated (the columns of :data:`usvlos._engine.LOOP_METRICS`)
+        The metrics the loop accumulated (the columns of ``usvlos._engine.LOOP_METRICS``)
         for ``metric_options`` ``(t_start, eps)``; :meth:`metrics` gives them as a table.
     """
 

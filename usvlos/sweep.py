@@ -34,7 +34,7 @@ Store (``store="NAME.csv"``), format 2
     Crash safety: a chunk's rows are written before its manifest line, so after a SIGKILL at
     any moment the manifest names only rows that are in ``NAME.csv``; what follows its last
     whole line (rows of a chunk in flight, a half-written line) is discarded on resume. Both
-    files are fsync'd at least every :data:`_FSYNC_SECONDS` (5 s) and when the sweep ends
+    files are fsync'd at least every ``_FSYNC_SECONDS`` (5 s) and when the sweep ends
     or is interrupted, not after every chunk (each fsync costs milliseconds); a power cut
     loses at most the last seconds of results, and whatever it leaves half-written or
     reordered on disk is caught by the checks below (every chunk is verified against its

@@ -683,14 +683,14 @@ def _kinematic_outputs(p, s, psi_d, cn, ce):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _f3dof_model(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
-    """The 3-DOF model's ``derivatives`` kernel (:class:`VesselModel`): :func:`_f3dof`."""
+    """The 3-DOF model's ``derivatives`` kernel (:class:`VesselModel`): ``_f3dof``."""
     return _f3dof(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _kinematic_derivatives(p, psi, u, v, r, n1, n2, n1c, n2c, cn, ce, td_u, td_v, td_r, psi_d):
     """The kinematic model's ``derivatives`` kernel: (x, y, psi) move, the propeller speeds
-    ``u1 = n1``, ``u2 = n2`` are held, ``u, v, r`` are outputs (see :func:`_kinematic_outputs`)."""
+    ``u1 = n1``, ``u2 = n2`` are held, ``u, v, r`` are outputs (see ``_kinematic_outputs``)."""
     a = _fkinematic(p, psi, n1, n2, psi_d, cn, ce)
     return a[0], a[1], a[2], 0.0, 0.0, 0.0, 0.0, 0.0
 

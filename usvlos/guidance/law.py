@@ -14,7 +14,7 @@ which also states their allowed range), plus
 - optionally ``validate(self)``: checks that involve several parameters.
 
 ``heading``, ``rates`` and ``limits`` are plain functions written with ``math`` / ``numpy``
-scalars. numba compiles them into the simulation loop (:mod:`usvlos._engine`), so a user's law
+scalars. numba compiles them into the simulation loop (``usvlos._engine``), so a user's law
 runs at the speed of the built-in ones, which are declared the same way
 (:mod:`usvlos.guidance.laws`). They read three small records:
 
@@ -319,7 +319,7 @@ def parameter_record(law, row):
 def heading_outputs(h, y_e):
     """``heading``'s result as ``(psi_d, chi_d, e_v)``: a float ``h`` means ``(h, h, y_e)``.
 
-    The simulator compiles the same rule (:mod:`usvlos._engine` overloads this function).
+    The simulator compiles the same rule (``usvlos._engine`` overloads this function).
 
     Examples
     --------

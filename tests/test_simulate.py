@@ -206,6 +206,34 @@ def test_scenario_is_the_same_as_keywords(otter, current30):
     np.testing.assert_array_equal(a.to_numpy(), b.to_numpy())
 
 
+def test_explicit_scenario_keywords_default_to_the_scenario(otter, current30):
+    """``duration``, ``dt``, ``speed``, ``current``, ``initial``, ``seed`` are simulate's own
+    keywords: with a vessel a keyword not given is the Scenario field's default (the one the
+    docstring states), with a scenario it is the scenario's, and a keyword given overrides
+    the scenario even when it equals the field's default."""
+    import dataclasses
+    import inspect
+    fields = {f.name: f for f in dataclasses.fields(ul.Scenario)}
+    sig = inspect.signature(ul.simulate).parameters
+    doc = ul.simulate.__doc__
+    for name, stated in (("duration", "300.0"), ("dt", "0.05"), ("speed", "1.5"),
+                         ("seed", "0")):
+        assert sig[name].kind is inspect.Parameter.KEYWORD_ONLY
+        assert repr(fields[name].default) == stated
+        assert f"{name} : " in doc and f"default {stated}" in doc.split(f"{name} : ", 1)[1]
+    assert fields["current"].default is None and fields["initial"].default_factory is dict
+    sc = ul.Scenario(vessel=otter, path=LINE, duration=20.0, current=current30,
+                     initial=dict(y=4.0), seed=3)
+    kept = ul.simulate(sc, g.LOS())
+    assert kept.df["t"].iloc[-1] == pytest.approx(20.0, abs=1e-9)
+    assert kept.df["y_e"].iloc[0] == pytest.approx(4.0, abs=1e-9)
+    over = ul.simulate(sc, g.LOS(), duration=10.0, initial={}, current=None)
+    assert over.df["t"].iloc[-1] == pytest.approx(10.0, abs=1e-9)
+    assert over.df["y_e"].iloc[0] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="duration"):
+        ul.simulate(sc, g.LOS(), duration=-1.0)
+
+
 def test_time_varying_current_table_is_followed(otter):
     cur = ul.Current.from_table([0.0, 100.0, 200.0], [0.0, 0.5, 0.5], [math.pi / 2] * 3)
     res = ul.simulate(otter, LINE, g.LOS(delta=5.0), duration=200.0, current=cur)

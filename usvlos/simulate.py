@@ -58,20 +58,50 @@ class SimulationError(RuntimeError):
 # ----------------------------------------------------------------------------------------
 # The Python face
 
-def simulate(vessel, path=None, law=None, *, columns=None, log=True, t_start=None, eps=0.5,
+class _FromScenario:
+    """The default of :func:`simulate`'s scenario keywords: the value the scenario has."""
+
+    __slots__ = ()
+
+    def __repr__(self):
+        return "<the scenario's>"
+
+
+_FROM_SCENARIO = _FromScenario()
+
+
+def simulate(vessel, path=None, law=None, *, duration=_FROM_SCENARIO, dt=_FROM_SCENARIO,
+             speed=_FROM_SCENARIO, current=_FROM_SCENARIO, initial=_FROM_SCENARIO,
+             seed=_FROM_SCENARIO, columns=None, log=True, t_start=None, eps=0.5,
              parallel=None, max_log_bytes=None, **options):
     """Simulate N runs of a vessel following a path with a guidance law.
 
     ``simulate(vessel, path, law, duration=..., dt=..., ...)`` or ``simulate(scenario, law)``;
-    the keyword options are the fields of :class:`Scenario`. Any law parameter, initial-state
-    entry, current speed or direction, desired speed or seed may be a 1-D array of length N:
-    the N runs then advance together.
+    the scenario keywords (``duration`` to ``seed`` and ``**options``) are the fields of
+    :class:`Scenario`, validated by it: with a vessel, a keyword not given takes the field's
+    default; with a scenario, the scenario's value. Any law parameter, initial-state entry,
+    current speed or direction, desired speed or seed may be a 1-D array of length N: the N
+    runs then advance together.
 
     Parameters
     ----------
     vessel : Vessel3DOF, Kinematic or Scenario
     path : path, optional (with a vessel)
     law : GuidanceLaw
+    duration : float, default 300.0
+        Simulated time, s: a whole multiple of ``dt`` and of the logging period.
+    dt : float, default 0.05
+        Integration step, s, at most ``vessel.max_dt``.
+    speed : float, array or SpeedLaw, default 1.5
+        Desired speed, m/s (at most ``vessel.max_speed``), per run, or a speed law.
+    current : Current, optional
+        The ocean current (default: none).
+    initial : dict, optional
+        Initial state entries among ``x, y, psi, u, v, r, n1, n2`` and ``s`` (default: the
+        state all 0, ``s`` as :class:`Scenario` says).
+    seed : int or array of int, default 0
+        Seed of the random elements, in ``[0, 2**63)``: one for the batch (common random
+        numbers) or one per run.
     columns : sequence of str, optional
         Columns to log (default: all of :data:`COLUMNS` and the law's states); ``t`` is
         always logged.
@@ -89,7 +119,8 @@ def simulate(vessel, path=None, law=None, *, columns=None, log=True, t_start=Non
         (a run that reaches the end of its path early costs what it ran); the bound is
         checked against the longest possible log, ``duration`` at the logging rate.
     **options
-        Fields of :class:`Scenario` (``duration``, ``dt``, ``speed``, ``current``, ...).
+        The other fields of :class:`Scenario` (``guidance_rate``, ``controller``,
+        ``disturbance``, ``noise``, ``log_rate``, ``stop_at_end``, ``search_window``).
 
     Returns
     -------
@@ -113,6 +144,10 @@ def simulate(vessel, path=None, law=None, *, columns=None, log=True, t_start=Non
     >>> print(f"{m['mean_abs_ye'][0]:.2f} m, no log kept: {fast.log is None}")
     0.93 m, no log kept: True
     """
+    given = {name: value for name, value in (
+        ("duration", duration), ("dt", dt), ("speed", speed), ("current", current),
+        ("initial", initial), ("seed", seed)) if value is not _FROM_SCENARIO}
+    options = {**given, **options}
     if isinstance(vessel, Scenario):
         scenario = vessel.replace(**options) if options else vessel
         if law is None:

@@ -57,9 +57,31 @@ from usvlos.paper import sweep_figures as sf  # noqa: E402
 from usvlos.plotting import COLUMN, DOUBLE, small_texts  # noqa: E402
 
 
+def test_frames_figure_draws_the_signs_of_the_theory():
+    """The starboard vessel's y_e segment runs from the path (east 0) to the vessel (east 4 m)
+    at its north position, and the dashed circle is r_v = r - delta of vf_offset."""
+    import numpy as np
+
+    from usvlos.guidance import vf_offset
+    fig = figures.frames_and_signs(y_e=4.0, radius=10.0, k=0.3, r_min=3.0)
+    try:
+        plan, offset = fig.axes
+        seg = [ln for ln in plan.lines if len(ln.get_xdata()) == 2
+               and ln.get_ydata()[0] == ln.get_ydata()[1]][0]
+        assert seg.get_xdata().tolist() == pytest.approx([0.0, 4.0], abs=1e-12)
+        assert "+4" in " ".join(t.get_text() for t in plan.texts)
+        rv = [ln for ln in offset.lines if ln.get_linestyle() == "--"
+              and len(ln.get_xdata()) == 200][0]
+        r = np.hypot(np.asarray(rv.get_xdata()) - 10.0, np.asarray(rv.get_ydata()))
+        assert r == pytest.approx(10.0 - vf_offset(0.1, 0.3, 3.0), abs=1e-12)
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+
+
 def test_registry_names_known_experiments_and_figures():
     assert figures.FIGURES == tuple(figures.REGISTRY)
-    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 15
+    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 16
     for name, (fn, deps) in figures.REGISTRY.items():
         assert callable(fn) and all(d in figures.EXPERIMENTS for d in deps), name
     for name, (fn, deps) in figures.EXPERIMENTS.items():

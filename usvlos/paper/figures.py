@@ -27,12 +27,13 @@ from usvlos.paper import sweep_figures as sf
 from usvlos.plotting import COLUMN, export, style
 from usvlos.vessels import Otter
 
-__all__ = ["turning_circles", "turning_circle", "vector_field_offset", "EXPERIMENTS",
+__all__ = ["turning_circles", "turning_circle", "vector_field_offset", "frames_and_signs",
+           "EXPERIMENTS",
            "REGISTRY", "FIGURES", "compute", "export_all", "main"]
 
 
 # ----------------------------------------------------------------------------------------
-# The two figures of this module: an experiment and a drawing each
+# The figures of this module: an experiment and a drawing each, and two drawings
 
 def turning_circles(n_pairs=((100.0, 60.0), (60.0, 100.0)), duration=120.0):
     """The Otter's turning circles at the propeller speed pairs ``n_pairs`` (rad/s):
@@ -71,6 +72,63 @@ def vector_field_offset(ks=(0.1, 0.3, 1.0, 3.0), r_min=1.0, r=None):
     return fig
 
 
+def frames_and_signs(psi=np.deg2rad(60.0), y_e=4.0, radius=10.0, k=0.3, r_min=3.0):
+    """The conventions of ``docs/theory.md`` section 1, drawn from the package's own
+    geometry (a drawing, no experiment).
+
+    Left: NED plan view (north ``x`` up, east ``y`` right) of a vessel at heading ``psi`` a
+    cross-track error ``y_e`` (> 0: starboard) off a straight path along north, with its
+    closest point (:func:`usvlos.paths.project`). Right: a clockwise circle of ``radius``
+    (``kappa = +1/r``, centre to starboard) and the circle of radius ``r_v = r - delta`` that
+    VFALOS converges to, ``delta`` being :func:`usvlos.guidance.vf_offset` for ``k``,
+    ``r_min``.
+    """
+    import matplotlib.pyplot as plt
+
+    from usvlos import paths as _paths
+    line = _paths.Line((-5.0, 0.0), (25.0, 0.0))
+    x, y = 8.0, y_e
+    proj = _paths.project(line, np.array([x]), np.array([y]))
+    xp, yp = float(proj.x_p[0]), float(proj.y_p[0])
+    with style():
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.2),
+                                     layout="constrained")
+        plotting.ned_axes(a1)
+        plotting.plot_path(line, ax=a1, color="0.4", label="path")
+        plotting.plot_vessel(x, y, psi, ax=a1, length=3.0, beam=1.4)
+        a1.plot([yp, y], [xp, x], color="C3", lw=1.2)
+        a1.annotate(f"$y_e = {float(proj.y_e[0]):+.0f}$ m > 0\n(starboard)",
+                    (yp + 0.5, xp - 2.5), ha="left", va="top", color="C3")
+        a1.plot([y, y], [x, x + 6.0], color="0.5", lw=0.8, ls=":")
+        plotting.plot_arrow(x, y, psi, length=6.0, ax=a1, color="C0")
+        a1.annotate(r"$\psi$ from north", (y + 1.4, x + 4.6), color="C0")
+        plotting.plot_arrow(-3.0, 0.0, float(proj.gamma_p[0]), length=5.0, ax=a1, color="0.4")
+        a1.annotate(r"$\gamma_p$", (0.6, 0.0), color="0.4")
+        plotting.plot_arrow(16.0, 6.5, np.deg2rad(90.0), length=3.5, ax=a1, color="C2")
+        a1.annotate("current towards\n90 deg (east)", (6.5, 17.0), color="C2", fontsize=7)
+        a1.set_adjustable("box")
+        a1.set_xlim(-6.0, 12.0)
+        a1.set_ylim(-6.0, 26.0)
+        a1.set_title("NED: heading clockwise from north")
+        circle = _paths.Circle((0.0, radius), radius, clockwise=True, start_angle=-np.pi / 2)
+        delta = float(vf_offset(1.0 / radius, k, r_min))
+        plotting.ned_axes(a2)
+        plotting.plot_path(circle, ax=a2, color="0.4")
+        t = np.linspace(0.0, 2.0 * np.pi, 200)
+        a2.plot(radius + (radius - delta) * np.sin(t), (radius - delta) * np.cos(t),
+                color="C1", ls="--")
+        a2.plot([radius], [0.0], "k+")
+        a2.plot([radius, radius + radius], [0.0, 0.0], color="0.4", lw=0.8)
+        a2.annotate(f"r = {radius:g} m", (radius + radius / 2, 0.3), ha="center", va="bottom")
+        a2.annotate(f"$r_v = r - \\delta$, $\\delta$ = {delta:.2f} m", (radius, -radius + delta + 1.5),
+                    ha="center", va="bottom", color="C1")
+        plotting.plot_arrow(0.0, 0.0, 0.0, length=4.0, ax=a2, color="0.4")
+        a2.annotate("clockwise: $\\kappa = +1/r$,\ncentre to starboard", (0.4, 0.5),
+                    xytext=(0, 0), textcoords="offset points", fontsize=7)
+        a2.set_title(f"VFALOS offset: k = {k:g} 1/m, $r_{{min}}$ = {r_min:g} m")
+    return fig
+
+
 # ----------------------------------------------------------------------------------------
 # The registry
 
@@ -98,6 +156,7 @@ EXPERIMENTS = {
 REGISTRY = {
     "turning_circle": (turning_circle, ("turning_circles",)),
     "vector_field_offset": (vector_field_offset, ()),
+    "frames_and_signs": (frames_and_signs, ()),
     "law_comparison_tuning": (cmp.tuning_figure, ("tuning",)),
     "law_comparison_paths": (lambda paths: cmp.paths_figure(*paths), ("paths",)),
     "law_comparison_cross_track": (lambda paths: cmp.cross_track_figure(paths[0]), ("paths",)),

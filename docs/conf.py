@@ -46,6 +46,10 @@ myst_dmath_double_inline = True
 nb_execution_mode = "off"          # render the stored outputs; never run a notebook here
 nb_output_stderr = "show"
 nb_merge_streams = True
+# No widget scripts (they would come from two CDNs, and without a kernel the widgets could do
+# nothing): notebook 06 draws its slider positions as figures instead, and the site needs no
+# network at all.
+nb_ipywidgets_js = {}
 
 # -- API reference -----------------------------------------------------------------------
 # The pages are written by docs/_ext/api_pages.py (every name of every public module's
@@ -75,8 +79,11 @@ html_theme_options = {
     "navbar_align": "left",
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
+    # notebook pages: no "on this page" column, so that printed tables get its width
+    "secondary_sidebar_items": {"notebooks/*": []},
 }
-html_static_path = []
+html_static_path = ["_static"]
+html_css_files = ["usvlos.css"]
 # single pages: no empty navigation sidebar
 html_sidebars = {"index": [], "getting_started": [], "theory": [], "gallery": []}
 html_show_sourcelink = False

@@ -184,3 +184,38 @@ def test_every_figure_is_in_the_built_gallery():
     missing = [name for name in _figures() if hashlib.sha256(
         (ROOT / "figures" / name).read_bytes()).hexdigest() not in shown]
     assert not missing, missing
+
+
+class _Resources(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.urls = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "script" and a.get("src"):
+            self.urls.append(a["src"])
+        if tag == "link" and a.get("href") and a.get("rel") in ("stylesheet", "preload"):
+            self.urls.append(a["href"])
+
+
+@built
+def test_the_site_loads_nothing_from_the_network():
+    """No page loads a script or a stylesheet from elsewhere (the explorer's widget scripts
+    came from two CDNs): the site works from file:// without a network."""
+    remote = []
+    for path in SITE.rglob("*.html"):
+        page = _Resources()
+        page.feed(path.read_text(encoding="utf-8"))
+        remote += [(path.relative_to(SITE).as_posix(), u) for u in page.urls
+                   if re.match(r"(https?:)?//", u)]
+    assert not remote, remote[:5]
+
+
+@built
+def test_the_explorer_page_shows_its_slider_positions_without_a_kernel():
+    text = (SITE / "notebooks" / "06_interactive_explorer.html").read_text(encoding="utf-8")
+    assert "application/vnd.jupyter.widget-view+json" not in text
+    assert "Without a kernel" in text
+    page = parse(SITE / "notebooks" / "06_interactive_explorer.html")
+    assert len(page.imgs) >= 2        # the one run and the twelve slider positions

@@ -18,6 +18,35 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import usvlos  # noqa: E402  (after the path is set)
 
+
+def _sync_notebooks():
+    """Copy ``notebooks/*.ipynb`` into ``docs/notebooks/`` (untracked), the changed ones only.
+
+    A copy, not a symbolic link: Sphinx resolves links, and a Markdown link into a linked
+    folder (the README's ``notebooks/02_lyapunov_analysis.ipynb#...``) would point outside
+    the source folder and stay unresolved."""
+    src = os.path.join(os.path.dirname(_HERE), "notebooks")
+    dst = os.path.join(_HERE, "notebooks")
+    if os.path.islink(dst):
+        os.remove(dst)
+    os.makedirs(dst, exist_ok=True)
+    names = sorted(n for n in os.listdir(src) if n.endswith(".ipynb"))
+    for stale in set(os.listdir(dst)) - set(names):
+        os.remove(os.path.join(dst, stale))
+    for name in names:
+        with open(os.path.join(src, name), "rb") as f:
+            data = f.read()
+        target = os.path.join(dst, name)
+        if os.path.exists(target):
+            with open(target, "rb") as f:
+                if f.read() == data:
+                    continue
+        with open(target, "wb") as f:
+            f.write(data)
+
+
+_sync_notebooks()
+
 project = "usvlos"
 author = "the usvlos developers"
 copyright = "2026, the usvlos developers"

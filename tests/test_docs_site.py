@@ -219,3 +219,26 @@ def test_the_explorer_page_shows_its_slider_positions_without_a_kernel():
     assert "Without a kernel" in text
     page = parse(SITE / "notebooks" / "06_interactive_explorer.html")
     assert len(page.imgs) >= 2        # the one run and the twelve slider positions
+
+
+@built
+def test_every_internal_link_reaches_its_page_and_anchor():
+    """Links between pages (API cross-references, the README's links into the notebooks)
+    land on a page that exists, at an id that page has."""
+    pages = {p.resolve(): parse(p) for p in SITE.rglob("*.html") if "_static" not in p.parts}
+    broken = []
+    for path, page in pages.items():
+        for href in page.hrefs:
+            if re.match(r"([a-z]+:|//)", href) or href.startswith("#") and href == "#":
+                continue
+            target, _, anchor = href.partition("#")
+            dest = (path.parent / target).resolve() if target else path
+            if dest.suffix != ".html":
+                if not dest.exists():
+                    broken.append((path.name, href))
+                continue
+            if dest not in pages:
+                broken.append((path.name, href))
+            elif anchor and anchor not in pages[dest].ids:
+                broken.append((path.name, href))
+    assert not broken, broken[:10]

@@ -317,6 +317,35 @@ def _resolve_alias(app, env, node, contnode):
     return None
 
 
+_BACKLINK = _re.compile(r'(class="viewcode-back" href="[^"#]*#)([\w.]+)(")')
+
+
+def _fix_viewcode_backlinks(app, pagename, templatename, context, doctree):
+    """Point the "[docs]" links of a module's source page at the entries' real anchors.
+
+    viewcode builds them from the module name under which it first met the module's code:
+    after ``usvlos.guidance.GuidanceLaw`` (defined in :mod:`usvlos.guidance.law`), the
+    functions documented on the page of ``usvlos.guidance.law`` itself got
+    ``#usvlos.guidance.heading_outputs``, an anchor that does not exist."""
+    if not pagename.startswith("_modules/") or "body" not in context:
+        return
+    module = pagename[len("_modules/"):].replace("/", ".")
+    objects = app.env.get_domain("py").objects
+
+    def fix(match):
+        anchor = match.group(2)
+        if anchor in objects:
+            return match.group(0)
+        parts = anchor.split(".")
+        for i in range(1, len(parts)):
+            candidate = f"{module}.{'.'.join(parts[i:])}"
+            if candidate in objects:
+                return f"{match.group(1)}{candidate}{match.group(3)}"
+        return match.group(0)
+
+    context["body"] = _BACKLINK.sub(fix, context["body"])
+
+
 def _builder_inited(app):
     out = os.path.join(app.srcdir, "api", "generated")
     write_pages(out)
@@ -329,4 +358,5 @@ def setup(app):
     app.connect("builder-inited", _builder_inited)
     app.connect("missing-reference", _resolve_alias)
     app.connect("autodoc-process-docstring", _escape_docstring)
+    app.connect("html-page-context", _fix_viewcode_backlinks)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

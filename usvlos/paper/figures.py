@@ -82,6 +82,14 @@ def frames_and_signs(psi=np.deg2rad(60.0), y_e=4.0, radius=10.0, k=0.3, r_min=3.
     (``kappa = +1/r``, centre to starboard) and the circle of radius ``r_v = r - delta`` that
     VFALOS converges to, ``delta`` being :func:`usvlos.guidance.vf_offset` for ``k``,
     ``r_min``.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig = frames_and_signs(y_e=4.0)
+    >>> print(fig.axes[0].texts[0].get_text().splitlines()[0])
+    $y_e = +4$ m > 0
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 

@@ -25,8 +25,26 @@ SITE = ROOT / "docs" / "_build" / "html"
 API = SITE / "api" / "generated"
 GALLERY_SOURCE = ROOT / "docs" / "gallery.md"
 
-built = pytest.mark.skipif(not (SITE / "index.html").exists(),
-                           reason="the site is not built (make docs)")
+
+
+def _site_state():
+    """Why the built site cannot be checked, or None: it must exist and be newer than every
+    source it is built from (a site left from an older tree would fail for that alone)."""
+    inventory = SITE / "objects.inv"            # written by every build
+    if not inventory.exists():
+        return "the site is not built (make docs)"
+    sources = [ROOT / "README.md", *(ROOT / "usvlos").rglob("*.py"),
+               *(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "figures").glob("*.png"),
+               *[p for p in (ROOT / "docs").rglob("*")
+                 if p.is_file() and "_build" not in p.parts and "generated" not in p.parts
+                 and "notebooks" not in p.parts]]
+    newest = max(p.stat().st_mtime for p in sources)
+    if inventory.stat().st_mtime < newest:
+        return "the built site is older than its sources (make docs)"
+    return None
+
+
+built = pytest.mark.skipif(_site_state() is not None, reason=str(_site_state()))
 
 
 def public_modules():

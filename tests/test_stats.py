@@ -63,6 +63,7 @@ def test_stratified_bootstrap_keeps_each_stratum_weight():
     ((0.001, -0.002), "tie"),
     ((-0.05, 0.04), "depends on the regime"),
     ((-0.05, 0.0), "depends on the regime"),
+    ((0.05, 0.0), "refuted"),
 ])
 def test_verdict_words(effects, word):
     sums = {f"R = {5 * (i + 1)} m": st.paired_summary(*_family(e, seed=i))

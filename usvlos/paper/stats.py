@@ -30,12 +30,12 @@ import numpy as np
 
 __all__ = [
     "VERDICT_WORDS", "NOT_TESTABLE", "relative_difference", "PairedSummary", "paired_summary",
-    "paired_by", "classify", "verdict",
+    "paired_by", "classify", "word_of", "verdict", "summary_table",
 ]
 
-#: the verdict words of a family row: better throughout, worse throughout, within the tie
-#: band throughout, significantly different with a sign that depends on the sub-family, and
-#: no sub-family significant while not all of them are ties
+#: the verdict words of a family row (:func:`word_of`): better in every sub-family; worse in
+#: one or more and better in none; within the tie band in every one; better in one or more but
+#: not in all; no sub-family significant while not all of them are ties
 VERDICT_WORDS = ("holds", "refuted", "tie", "depends on the regime", "inconclusive")
 #: the word for a claim that cannot be tested with the means of this package
 NOT_TESTABLE = "not testable here"
@@ -310,6 +310,37 @@ def _names(findings, word, summaries):
                      for k, v in findings.items() if v == word)
 
 
+def word_of(findings):
+    """The verdict word of ``{sub-family: finding}`` (findings of :func:`classify`).
+
+    ``"holds"``: better in every sub-family; ``"refuted"``: worse in at least one and better
+    in none (the claim says "better"; it is never true here and sometimes false; the mirror
+    case "better in some, no clear difference elsewhere" is not "holds" either, see next);
+    ``"depends on the regime"``: better in at least one sub-family and not in another;
+    ``"tie"``: within the tie band in every one; ``"inconclusive"``: none significant, not all
+    ties.
+
+    Examples
+    --------
+    >>> word_of({"a": "better", "b": "tie"}), word_of({"a": "worse", "b": "tie"})
+    ('depends on the regime', 'refuted')
+    """
+    kinds = set(findings.values())
+    unknown = kinds - {"better", "worse", "tie", "unclear"}
+    if unknown or not kinds:
+        raise ValueError(f"findings={findings!r} must map sub-families to 'better', 'worse', "
+                         "'tie' or 'unclear'")
+    if kinds == {"better"}:
+        return "holds"
+    if "better" in kinds:
+        return "depends on the regime"
+    if "worse" in kinds:
+        return "refuted"
+    if kinds == {"tie"}:
+        return "tie"
+    return "inconclusive"
+
+
 def verdict(summary_by_subfamily: Mapping[str, PairedSummary], tie=0.01):
     """The verdict of a family row from the summaries of its sub-families.
 
@@ -323,12 +354,12 @@ def verdict(summary_by_subfamily: Mapping[str, PairedSummary], tie=0.01):
     Returns
     -------
     word : str
-        ``"holds"`` (better in every sub-family), ``"refuted"`` (worse in every one),
-        ``"tie"`` (within the band in every one), ``"depends on the regime"`` (better in one
-        and not in another, or worse in one and not in another) or ``"inconclusive"`` (none
-        significant, not all ties).
+        :func:`word_of` the sub-families' findings (:func:`classify`): ``"holds"`` (better
+        in every sub-family), ``"refuted"`` (worse in one or more, better in none), ``"tie"``
+        (within the band in every one), ``"depends on the regime"`` (better in one or more,
+        not in all) or ``"inconclusive"``.
     boundary : str
-        Where the sign changes: the sub-families in each finding with their medians.
+        Where the sign changes: the sub-families of each finding with their medians.
 
     Examples
     --------
@@ -346,18 +377,28 @@ def verdict(summary_by_subfamily: Mapping[str, PairedSummary], tie=0.01):
     findings = {str(k): classify(v, tie) for k, v in summary_by_subfamily.items()}
     sums = {str(k): v for k, v in summary_by_subfamily.items()}
     kinds = set(findings.values())
-    if kinds == {"better"}:
-        word = "holds"
-    elif kinds == {"worse"}:
-        word = "refuted"
-    elif kinds == {"tie"}:
-        word = "tie"
-    elif kinds & {"better", "worse"}:
-        word = "depends on the regime"
-    else:
-        word = "inconclusive"
     phrases = {"better": "better in", "worse": "worse in", "tie": "within +/-"
                f"{100 * tie:.0f} % in", "unclear": "no clear sign in"}
     parts = [f"{phrases[w]} {_names(findings, w, sums)}"
              for w in ("better", "worse", "tie", "unclear") if w in kinds]
-    return word, "; ".join(parts)
+    return word_of(findings), "; ".join(parts)
+
+
+def summary_table(summaries: Mapping[str, PairedSummary], decimals=1):
+    """Summaries as a table in per cent, one row per label (for notebooks and reports).
+
+    Examples
+    --------
+    >>> s = paired_summary([0.95, 0.97, 0.92, 0.94], [1.0] * 4, n_boot=200)
+    >>> print(summary_table({"all": s}).to_string(index=False))
+    subfamily  n  median %  ci_low %  ci_high %  p05 %  p95 %  better %  worse % finding
+          all  4      -5.5      -8.0       -3.0   -7.7   -3.3     100.0      0.0  better
+    """
+    import pandas as pd
+    rows = [{"subfamily": k, "n": s.n, "median %": round(100 * s.median, decimals),
+             "ci_low %": round(100 * s.ci_low, decimals),
+             "ci_high %": round(100 * s.ci_high, decimals),
+             "p05 %": round(100 * s.p05, decimals), "p95 %": round(100 * s.p95, decimals),
+             "better %": round(100 * s.share_better, 0), "worse %": round(100 * s.share_worse, 0),
+             "finding": classify(s, s.tie)} for k, s in summaries.items()]
+    return pd.DataFrame(rows)

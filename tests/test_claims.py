@@ -1,4 +1,5 @@
-"""The claims table: the tracked CSV, its verdicts, and the README block rendered from it.
+"""The claims table: its verdicts recomputed at reduced size, its evidence generated from the
+numbers and printed by the notebook sections it cites, and the README block rendered from it.
 
 ``data/results/claims.csv`` is written by ``notebooks/09_claims.ipynb`` (which asserts that
 the computed table equals it); the README block between the claims markers must be
@@ -7,16 +8,25 @@ the computed table equals it); the README block between the claims markers must 
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from usvlos.paper import claims as cl
+from usvlos.paper import families as fm
+from usvlos.paper import stats as st
 
 ROOT = Path(__file__).resolve().parents[1]
 CSV = ROOT / "data" / "results" / "claims.csv"
 README = ROOT / "README.md"
+#: a number as the evidence states a result: with decimals, or in exponent form
+NUMBER = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?|\d+e[-+]?\d+")
+#: the rows judged over families (their index in the table)
+FAMILY_ROWS = {"accuracy_vs_tlos": 6, "accuracy_vs_tlos_feedforward": 7,
+               "accuracy_vs_vfilos": 8, "accuracy_straight": 9}
 
 
 @pytest.fixture(scope="module")
@@ -24,24 +34,70 @@ def tracked():
     return pd.read_csv(CSV, dtype=str, keep_default_na=False)
 
 
-def test_csv_has_exactly_the_four_columns(tracked):
-    assert list(tracked.columns) == ["claim", "verdict", "evidence", "where"]
-    assert list(cl.COLUMNS) == ["claim", "verdict", "evidence", "where"]
+def test_csv_has_the_columns_of_the_table(tracked):
+    assert list(tracked.columns) == list(cl.COLUMNS) == [
+        "claim", "family", "n", "effect", "verdict", "evidence", "where"]
 
 
-def test_one_row_per_claim_function_no_blanks(tracked):
+def test_one_row_per_claim_no_blanks(tracked):
     assert len(tracked) == len(cl.CLAIMS) == 14
     assert tracked["claim"].is_unique
-    for col in cl.COLUMNS:
+    for col in ("claim", "family", "n", "verdict", "evidence", "where"):
         assert (tracked[col].str.strip() != "").all(), col
 
 
 def test_verdicts_are_from_the_allowed_set(tracked):
-    assert set(cl.VERDICTS) == {"holds", "holds under stated assumptions", "refuted",
-                                "not testable here"}
     assert set(tracked["verdict"]) <= set(cl.VERDICTS)
-    # every verdict but "holds" is used: the table is not one-sided
-    assert {"holds under stated assumptions", "refuted", "not testable here"} <= set(tracked["verdict"])
+    assert set(st.VERDICT_WORDS) | {st.NOT_TESTABLE} <= set(cl.VERDICTS)
+    for key, i in FAMILY_ROWS.items():
+        assert tracked.loc[i, "verdict"] in st.VERDICT_WORDS, key
+
+
+def test_family_rows_name_declared_families_of_at_least_50_pairs(tracked):
+    names = {f.name: f for f in fm.FAMILIES}
+    for key, i in FAMILY_ROWS.items():
+        fams = tracked.loc[i, "family"].split(", ")
+        assert fams == list(cl.FAMILY_ROWS[key]["families"])
+        assert int(tracked.loc[i, "n"]) == sum(names[f].size for f in fams) >= 50
+        assert re.search(r"[-+]\d+\.\d % \[-?\d+\.\d, -?\d+\.\d\]", tracked.loc[i, "effect"])
+
+
+def test_no_fixed_result_words(tracked):
+    # words that once stated a result whatever the numbers were
+    for phrase in ("(a tie)", "(VFILOS better)", "integral action is the more robust",
+                   "indistinguishable when both are tuned", "does not converge"):
+        assert not tracked["evidence"].str.contains(phrase, regex=False).any(), phrase
+
+
+def _outputs(notebook, sections):
+    """The text outputs of the code cells of ``notebook`` under the headings '## N.' of
+    ``sections`` (all cells if empty)."""
+    cur, out = None, []
+    for c in json.loads((ROOT / notebook).read_text())["cells"]:
+        src = "".join(c["source"])
+        if c["cell_type"] == "markdown":
+            m = re.match(r"## (\d+)\.", src)
+            cur = int(m.group(1)) if m else (None if src.startswith("## ") else cur)
+            continue
+        if sections and cur not in sections:
+            continue
+        for o in c.get("outputs", []):
+            out.append("".join(o.get("text", "")) + "".join(o.get("data", {}).get("text/plain", "")))
+    return "\n".join(out)
+
+
+def _cited(where):
+    for part in where.split(";"):
+        m = re.search(r"notebooks/\S+?\.ipynb", part)
+        if m:
+            yield m.group(0), {int(s) for s in re.findall(r"'(\d+)\.", part)}
+
+
+def test_every_number_of_a_row_is_printed_by_the_sections_it_cites(tracked):
+    for r in tracked.itertuples(index=False):
+        text = "\n".join(_outputs(nb, secs) for nb, secs in _cited(r.where))
+        missing = sorted(set(NUMBER.findall(r.evidence)) - set(NUMBER.findall(text)))
+        assert not missing, f"{r.claim}: {missing} are not printed by {r.where}"
 
 
 def test_where_cites_tracked_notebooks(tracked):
@@ -62,11 +118,81 @@ def test_readme_block_is_the_rendered_csv(tracked):
     assert cl.HEADING in text[:text.index(cl.START)]
 
 
+def _effects(effect):
+    """``{peer or '': (median, lo, hi)}`` in % from the effect column."""
+    out = {}
+    for part in effect.split("; "):
+        name, _, rest = part.rpartition(": ")
+        m = re.match(r"([-+]\d+\.\d) % \[(-?\d+\.\d), (-?\d+\.\d)\]", rest)
+        out[name] = tuple(float(x) for x in m.groups())
+    return out
+
+
+def test_family_rows_recomputed_at_reduced_size_agree_with_the_table(tracked):
+    # every 4th scenario of each family: the median of each peer's paired differences lies
+    # within the full table's interval widened by 5 percentage points, and the verdict is
+    # one of the family words
+    for key, i in FAMILY_ROWS.items():
+        full = _effects(tracked.loc[i, "effect"])
+        comps = cl.family_comparisons(key, subsample=4)
+        for peer, c in comps.items():
+            med, lo, hi = full[cl._LABEL[peer] if len(comps) > 1 else ""]
+            assert lo - 5.0 <= 100 * c["overall"].median <= hi + 5.0, (key, peer)
+            assert c["n_failed"] == 0
+        row = getattr(cl, key)(subsample=4)
+        assert row["verdict"] in st.VERDICT_WORDS
+
+
+@pytest.mark.parametrize("name", ["stability_constant_nominal", "stability_constant_otter",
+                                  "stability_time_varying", "equilibrium", "tracking_straight",
+                                  "tracking_curved"])
+def test_single_setup_rows_recomputed_equal_the_table(tracked, name):
+    row = getattr(cl, name)()
+    got = tracked.set_index("claim").loc[row["claim"]]
+    for col in ("verdict", "evidence", "where", "family", "n"):
+        assert row[col] == got[col], col
+
+
+def _summary(median, half=0.005, n=60):
+    return st.PairedSummary(n=n, median=median, p05=median - 0.05, p95=median + 0.05,
+                            share_better=float(median < -0.01), share_worse=float(median > 0.01),
+                            ci_low=median - half, ci_high=median + half)
+
+
+def _comparison(medians):
+    groups = {k: _summary(m) for k, m in medians.items()}
+    return dict(overall=_summary(sorted(medians.values())[len(medians) // 2]),
+                by_family={"circles": _summary(min(medians.values()))}, by_group=groups,
+                n_failed=0)
+
+
+def test_a_changed_number_changes_the_evidence_and_the_verdict():
+    base = _comparison({"R = 5 m": -0.04, "R = 40 m": -0.03})
+    row = cl._family_row("c", {"tlos": base}, "Assumed.", ("circles",), 1)
+    assert row["verdict"] == "holds" and "better in R = 5 m (-4.0 %), R = 40 m (-3.0 %)" in row[
+        "evidence"]
+    moved = _comparison({"R = 5 m": -0.04, "R = 40 m": +0.03})
+    row2 = cl._family_row("c", {"tlos": moved}, "Assumed.", ("circles",), 1)
+    assert row2["verdict"] == "depends on the regime"
+    assert "worse in R = 40 m (+3.0 %)" in row2["evidence"] and row2["evidence"] != row["evidence"]
+    tie = _comparison({"R = 5 m": 0.002, "R = 40 m": -0.001})
+    assert cl._family_row("c", {"tlos": tie}, "", ("circles",), 1)["verdict"] == "tie"
+
+
+def test_ratio_words_follow_the_ratios():
+    assert cl._ratio_finding(0.99, 1.005) == "a tie (within +/-1 %)"
+    assert cl._ratio_finding(1.02, 1.3) == "VFILOS better throughout"
+    assert cl._ratio_finding(0.8, 0.9) == "VFALOS better throughout"
+    assert cl._ratio_verdict({"a": (0.8, 0.9), "b": (1.1, 1.2)})[0] == "depends on the regime"
+    assert cl._ratio_verdict({"a": (1.05, 1.1), "b": (0.995, 1.012)})[0] == "refuted"
+
+
 def test_render_markdown_escapes_pipes_and_checks_verdicts():
-    t = pd.DataFrame([dict(claim="c", verdict="refuted", evidence="max |y_e| 1.0 m", where="w")])
+    t = pd.DataFrame([dict(claim="c", family="f", n="1", effect="", verdict="refuted",
+                           evidence="max |y_e| 1.0 m", where="w")])
     md = cl.render_markdown(t).splitlines()
     assert md[0] == cl.START and md[-1] == cl.END
-    assert md[3] == "| c | **refuted** | max \\|y_e\\| 1.0 m | w |"
+    assert md[3] == "| c | f | 1 |  | **refuted** | max \\|y_e\\| 1.0 m | w |"
     with pytest.raises(ValueError, match="verdicts \\['maybe'\\]"):
         cl.render_markdown(t.assign(verdict="maybe"))
     with pytest.raises(ValueError, match="lacks the columns \\['where'\\]"):
@@ -97,3 +223,10 @@ def test_main_rewrites_readme_block_from_csv(tmp_path, tracked):
     readme.write_text(before)
     cl.main(["--readme", str(readme), "--from-csv", str(CSV)])
     assert readme.read_text() == before
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="subsample=0 must be a positive integer"):
+        cl.claims_table(subsample=0)
+    with pytest.raises(ValueError, match="key='x' is not a family row"):
+        cl.family_comparisons("x")

@@ -1,22 +1,31 @@
 """The paper's claims, checked: one function per claim computes its evidence and its verdict.
 
-Each function returns one row ``{claim, verdict, evidence, where}``: ``verdict`` is one of
-:data:`VERDICTS`, decided from the numbers the function computes (small runs of
-:func:`usvlos.simulate` and of the experiments of :mod:`usvlos.paper.adaptation`, or the
-tracked result tables of notebook 04 in ``data/results/`` where the evidence is that
-notebook's tuned comparison); ``evidence`` states the numbers (fixed decimals); ``where``
-names the notebook section (and figure) that shows them at length.
+Each function returns one row ``{claim, family, n, effect, verdict, evidence, where}``.
 
-:func:`claims_table` collects the rows in a fixed order, :func:`render_markdown` renders
-them for the README, and ``python -m usvlos.paper.claims --readme README.md --csv PATH``
-rewrites the README block between the marker lines :data:`START` and :data:`END` and writes
-the CSV. ``claims_table()`` takes about 5 s (about 25 s when numba compiles the kernels first).
+- The accuracy claims are judged over the declared families of
+  :mod:`usvlos.paper.families` (:data:`FAMILY_ROWS`): every scenario run with VFALOS and its
+  peer, paired, with the laws tuned on the held-out training family of
+  :mod:`usvlos.paper.tuning` (``data/results/tuned_heldout.csv``); ``effect`` is the median
+  relative difference of the RMS cross-track error with its stratified bootstrap interval,
+  and the verdict is :func:`usvlos.paper.stats.verdict` of the sub-families' findings.
+- The stability, equilibrium and tracking claims are checked on the runs that show each
+  mechanism, the disturbance-rejection claims on the experiments of
+  :mod:`usvlos.paper.adaptation`; their words follow from the numbers too.
+- The lake row reads notebook 04's tables (``lake_monte_carlo.csv``, ``turn_feedforward.csv``).
+
+``evidence`` states the numbers (fixed decimals); ``where`` names the notebook sections that
+print them. :func:`claims_table` collects the rows in a fixed order (``subsample=k`` keeps
+every k-th scenario of each family, for tests), :func:`render_markdown` renders them for the
+README, and ``python -m usvlos.paper.claims --readme README.md --csv PATH`` rewrites the
+README block between the marker lines :data:`START` and :data:`END` and writes the CSV.
+``claims_table()`` takes about 1 to 1.5 minutes on the 2-core machine once numba has compiled.
 """
 
 from __future__ import annotations
 
 import argparse
 import functools
+import inspect
 import math
 from pathlib import Path
 
@@ -26,7 +35,8 @@ import pandas as pd
 from usvlos import lyapunov as _ly
 from usvlos import paths as _paths
 from usvlos.environment import Current
-from usvlos.guidance import VFALOS, make_law, vf_offset
+from usvlos.guidance import VFALOS, vf_offset
+from usvlos.paper import stats as _st
 from usvlos.scenario_files import load_scenario
 from usvlos.simulate import simulate
 from usvlos.vessels import Kinematic, Otter
@@ -36,14 +46,20 @@ __all__ = [
     "stability_constant_nominal", "stability_constant_otter", "stability_time_varying",
     "equilibrium", "tracking_straight", "tracking_curved",
     "accuracy_vs_tlos", "accuracy_vs_tlos_feedforward", "accuracy_vs_vfilos",
-    "accuracy_straight", "rejection_periodic", "rejection_steps", "rejection_strong",
+    "accuracy_straight", "FAMILY_ROWS", "family_runs", "family_comparison",
+    "family_comparisons", "family_differences",
+    "family_figure", "rejection_periodic", "rejection_steps", "rejection_strong",
     "lake", "CLAIMS", "claims_table", "render_markdown", "replace_block", "main",
 ]
 
-#: the allowed verdicts
-VERDICTS = ("holds", "holds under stated assumptions", "refuted", "not testable here")
-#: the columns of the table and of its CSV
-COLUMNS = ("claim", "verdict", "evidence", "where")
+#: the allowed verdicts: those of a single setup, and the words of a family row
+#: (:data:`usvlos.paper.stats.VERDICT_WORDS`: holds, refuted, tie, depends on the regime,
+#: inconclusive)
+VERDICTS = ("holds", "holds under stated assumptions", "refuted", "tie", "depends on the regime",
+            "inconclusive", "not testable here")
+#: the columns of the table and of its CSV: the family a row is judged on (or its setup),
+#: its size (paired scenarios, or runs), the median effect with its interval (family rows)
+COLUMNS = ("claim", "family", "n", "effect", "verdict", "evidence", "where")
 #: the marker lines of the README block
 START, END = "<!-- claims:start -->", "<!-- claims:end -->"
 HEADING = "## The paper's claims, checked"
@@ -64,10 +80,11 @@ def _law():
     return VFALOS(delta=_DELTA, gamma=_GAMMA, k=_K, r_min=_R_MIN)
 
 
-def _row(claim, verdict, evidence, where):
+def _row(claim, verdict, evidence, where, family="", n="", effect=""):
     if verdict not in VERDICTS:
         raise ValueError(f"verdict={verdict!r} must be one of {VERDICTS}")
-    return dict(claim=claim, verdict=verdict, evidence=evidence, where=where)
+    return dict(claim=claim, family=family, n=str(n), effect=effect, verdict=verdict,
+                evidence=evidence, where=where)
 
 
 def _table(name, results=None):
@@ -92,19 +109,30 @@ def _nominal_line():
 
 
 @functools.cache
-def _nominal_circle(radius=10.0, current=0.0):
+def _nominal_circle(radius=10.0, current=0.0, start=5.0):
+    """The nominal model on a clockwise circle from ``start`` m outside it (notebook 02:
+    5 m outside the 10 m circle of section 3, 10 m outside the 20 m circle of section 4)."""
     circle = _paths.Circle(center=(0.0, 0.0), radius=radius, clockwise=True)
     return simulate(Kinematic(), circle, _law(), duration=400.0,
                     columns=["x", "y", "y_e", "e_v", "beta_hat", "u", "v"],
                     current=Current(speed=current, direction=math.radians(30.0)),
-                    initial=dict(x=radius + 5.0, y=0.0, psi=math.pi / 2, u=1.5), **_NOMINAL)
+                    initial=dict(x=radius + start, y=0.0, psi=math.pi / 2, u=1.5), **_NOMINAL)
+
+
+#: the 20 m circle in a 0.3 m/s current of notebook 02, section 4 (start 10 m outside)
+_CIRCLE20 = (20.0, 0.3, 10.0)
+
+
+#: the circle radii of the periodic-disturbance row, m
+_PERIODIC_RADII = (5.0, 10.0, 40.0)
 
 
 @functools.cache
 def _adaptation_regimes():
     from usvlos.paper import adaptation as ad
     otter, kin = Otter(), Kinematic()
-    circ, _ = ad.circles(otter, radii=[10.0], current_speeds=[0.3, 0.6], zetas=[1.0, 0.5])
+    circ, _ = ad.circles(otter, radii=list(_PERIODIC_RADII), current_speeds=[0.3, 0.6],
+                         zetas=[1.0, 0.5])
     rot_k, _ = ad.rotating_current(kin, periods=[300.0, 600.0], zetas=[1.0, 0.5])
     rot_o, _ = ad.rotating_current(otter, periods=[600.0], zetas=[1.0, 0.5])
     step, _ = ad.step_change(otter, speeds_after=[0.3, 0.9], zetas=[1.0, 0.5])
@@ -164,7 +192,9 @@ def stability_constant_nominal():
         f"covers the last 200 s (max V / bound {worst.max():.3f}); A / V(0) grows from "
         f"{over[0]:.2f} to {over[2]:.3g} with the start: kappa-exponential, not globally "
         f"exponential. Assumes perfect heading and a constant crab angle.",
-        f"{_NB02}, section '2. V along the nominal system' and 'The kappa-exponential envelope'")
+        f"{_NB09}, section '2. The single-setup rows'; {_NB02}, section '2. V along the "
+        f"nominal system' ('The kappa-exponential envelope')",
+        family="nominal line, 6 starts", n=str(len(_Y0)))
 
 
 @functools.cache
@@ -188,7 +218,7 @@ def stability_constant_otter():
     >>> stability_constant_otter()["verdict"]
     'refuted'
     """
-    tr = _ly.lyapunov_trace(_otter_square(), beta="final", U="final")
+    tr = _ly.lyapunov_trace(_otter_square())
     rel = _ly.largest_increase(tr.t, tr.V, min_level=0.01 * tr.V[:, 0])
     parts = _ly.part_increases(tr, min_level=0.5).set_index("part")
     e_rise = float(parts.loc["e_term", "relative"])
@@ -197,13 +227,16 @@ def stability_constant_otter():
     return _row(
         "kappa-exponential stability under a constant disturbance (Otter with autopilot)",
         "refuted" if refuted else "holds under stated assumptions",
-        f"Otter, square path with 10 m fillets, constant 0.3 m/s current: V rises "
-        f"{v_rise:.1f}-fold from a level of at least 1 % of V(0) = {tr.V[0, 0]:.1f} m^2; its "
-        f"cross-track part 1/2 e_v^2 alone (free of any choice of beta) rises {e_rise:.1f}-fold "
-        f"from {parts.loc['e_term', 'level']:.2f} m^2 in the turns (heading lag, sideslip). "
-        f"The theorem does not cover the vessel with its heading loop.",
+        f"Otter, square path with 10 m fillets, constant 0.3 m/s current: V (instantaneous "
+        f"crab angle and ground speed) rises {v_rise:.1f}-fold from a level of at least 1 % of "
+        f"V(0) = {tr.V[0, 0]:.2f} m^2; its cross-track part 1/2 e_v^2 alone (free of any choice "
+        f"of beta) rises {e_rise:.2f}-fold from {parts.loc['e_term', 'level']:.2f} m^2, in the "
+        f"turns (heading lag, sideslip). "
+        + ("The theorem does not cover the vessel with its heading loop." if refuted else
+           "V does not rise on this vessel either."),
+        f"{_NB09}, section '2. The single-setup rows'; "
         f"{_NB02}, section '4. Where the assumptions break: the Otter in a current' "
-        f"('The rise in two parts')")
+        f"('The rise in two parts')", family="Otter, square path", n="1")
 
 
 @functools.cache
@@ -234,7 +267,7 @@ def stability_time_varying():
     m3 = np.max(np.abs(_window(t, ye, 600.0, 900.0)))
     tr = _ly.lyapunov_trace(res)
     rise = float(_ly.largest_increase(tr.t, tr.V, min_level=0.01 * tr.V[:, 0]).relative[0])
-    circ = _nominal_circle(20.0, 0.3)
+    circ = _nominal_circle(*_CIRCLE20)
     tc = circ["t"][0]
     ev = circ["e_v"][0]
     ev_tail = np.max(np.abs(_window(tc, ev, 300.0)))
@@ -245,12 +278,15 @@ def stability_time_varying():
         "kappa-exponential stability under a time-varying disturbance",
         "holds" if converges and rise < 1e-5 else "refuted",
         f"Nominal model, straight line, 0.3 m/s current turning once in 300 s: max abs y_e "
-        f"{m2:.4f} m over the second turn and {m3:.4f} m over the third (bounded, but it does not "
-        f"converge to zero); V (with the instantaneous crab angle) rises {rise:.1f}-fold. On a "
-        f"20 m circle in a constant 0.3 m/s current: max abs e_v {ev_tail:.4f} m after 300 s, V "
-        f"rises {rise_c:.1f}-fold. The proof assumes a constant crab angle.",
-        f"{_NB09} (rotating current); {_NB02}, section '4. Where the assumptions break' "
-        f"(nominal circle in a current); {_NB08}, section '3. The regimes'")
+        f"{m2:.4f} m over the second turn and {m3:.4f} m over the third ("
+        + ("it shrinks: converging" if converges else
+           f"{100 * abs(m3 / m2 - 1):.1f} % apart: bounded, not converging") +
+        f"); V (with the instantaneous crab angle) rises {rise:.1f}-fold. On a 20 m circle in a "
+        f"constant 0.3 m/s current (start 10 m outside): max abs e_v {ev_tail:.4f} m after "
+        f"300 s, V rises {rise_c:.1f}-fold. The proof assumes a constant crab angle.",
+        f"{_NB09}, section '2. The single-setup rows' (rotating current); {_NB02}, section "
+        f"'4. Where the assumptions break' (nominal circle in a current)",
+        family="nominal line, rotating current; nominal 20 m circle", n="2")
 
 
 # ----------------------------------------------------------------------------------------
@@ -277,41 +313,85 @@ def equilibrium():
         "equilibrium d = r (the vessel settles on the circle)",
         "refuted" if refuted else "holds",
         f"Nominal model, clockwise 10 m circle, no current: after 300 s d - r = {off:.4f} m, "
-        f"which is -delta(kappa) = {-delta:.4f} m to {dev:.1e} m: the equilibrium is "
-        f"d = r_v = r - delta = {10.0 - delta:.3f} m, inside the circle (the theorem's own V "
-        f"contains (d - r_v)^2), not d = r.",
+        f"against -delta(kappa) = {-delta:.4f} m (apart by {dev:.1e} m): "
+        + (f"the equilibrium is d = r_v = r - delta = {10.0 - delta:.3f} m, inside the circle "
+           f"(the theorem's own V contains (d - r_v)^2), not d = r." if refuted else
+           "the vessel settles on the circle itself."),
         f"{_NB02}, section '3. The equilibrium is d = r_v, not d = r'; "
-        f"figures/vector_field_offset.pdf")
+        f"figures/vector_field_offset.pdf", family="nominal 10 m circle", n="1")
+
+
+#: the Otter's straight-line tracking family: currents (m/s) x directions (deg, 90 = across)
+_TRACK_SPEEDS = tuple(round(0.1 * i, 1) for i in range(1, 11))
+_TRACK_DIRS = (30.0, 60.0, 90.0, 120.0, 150.0)
+#: converged: max |y_e| over 300-400 s below this, m
+_TRACK_TOL = 0.01
 
 
 @functools.cache
 def _otter_line():
-    return simulate(Otter(), _paths.Line((0.0, 0.0), (1500.0, 0.0)),
-                    VFALOS(delta=_DELTA, gamma=0.015, k=_K, r_min=_R_MIN), duration=400.0,
-                    speed=1.5, columns=["y_e"], current=Current(speed=0.3, direction=math.pi / 2),
-                    initial=dict(y=10.0, psi=0.0, u=1.5))
+    """VFALOS (gamma = 0.015, the package's beta_max = 20 deg) on a line from 10 m off, in
+    every current of :data:`_TRACK_SPEEDS` x :data:`_TRACK_DIRS`: one batch."""
+    S, D = np.meshgrid(_TRACK_SPEEDS, _TRACK_DIRS, indexing="ij")
+    res = simulate(Otter(), _paths.Line((0.0, 0.0), (1500.0, 0.0)),
+                   VFALOS(delta=_DELTA, gamma=0.015, k=_K, r_min=_R_MIN), duration=400.0,
+                   speed=1.5, columns=["y_e"],
+                   current=Current(speed=S.ravel(), direction=np.radians(D.ravel())),
+                   initial=dict(y=10.0, psi=0.0, u=1.5))
+    t, ye = res["t"], res["y_e"]
+    tail = np.nanmax(np.where(t >= 300.0 - 1e-9, np.abs(ye), np.nan), axis=1)
+    return pd.DataFrame(dict(current=S.ravel(), direction=D.ravel(),
+                             cross=S.ravel() * np.sin(np.radians(D.ravel())), tail=tail))
 
 
 def tracking_straight():
-    """Asymptotic tracking on straight paths: the nominal model and the Otter.
+    """Asymptotic tracking on straight paths: the nominal model, and the Otter in currents up
+    to 1.0 m/s from five directions (the package's bound beta_max = 20 deg on the estimate).
 
     Examples
     --------
     >>> tracking_straight()["verdict"]
-    'holds'
+    'depends on the regime'
     """
     nom = _nominal_line()
     final = float(np.max(np.abs(nom["y_e"][:, -1])))
     ot = _otter_line()
-    tail = float(np.max(np.abs(_window(ot["t"][0], ot["y_e"][0], 300.0))))
-    ok = final < 1e-6 and tail < 1e-2
+    ok = ot["tail"] < _TRACK_TOL
+    beta_cap = math.radians(20.0)
+    c_cap = 1.5 * math.sin(beta_cap)
+    if ok.all():
+        word = "holds" if final < 1e-6 else "refuted"
+        otter = (f"the Otter converges in all {len(ot)} currents (max abs y_e over 300-400 s "
+                 f"{_small(ot['tail'].max())} m or less)")
+    elif not ok.any():
+        word = "refuted"
+        otter = f"the Otter converges in none of the {len(ot)} currents"
+    else:
+        word = "depends on the regime"
+        per = ok.groupby(ot["current"]).agg(["sum", "size"])
+        all_ok = per.index[per["sum"] == per["size"]]
+        v_ok = float(all_ok[all_ok < per.index[per["sum"] < per["size"]].min()].max())
+        v_fail = float(per.index[per["sum"] < per["size"]].min())
+        n_dirs = len(_TRACK_DIRS)
+        worst = ot.loc[ot["tail"].idxmax()]
+        fails = ", ".join(f"{v:.1f} m/s: {int(n - s)} of {n_dirs}"
+                          for v, (s, n) in per.iterrows() if s < n)
+        otter = (f"the Otter (start 10 m off, gamma = 0.015) converges to below "
+                 f"{_TRACK_TOL:.2f} m over 300-400 s in {int(ok.sum())} of {len(ot)} currents "
+                 f"(0.1-1.0 m/s towards {n_dirs} directions from 30 to 150 deg): in every "
+                 f"direction up to {v_ok:.1f} m/s; from {v_fail:.1f} m/s a steady offset remains "
+                 f"in some (directions that fail: {fails}; largest {worst['tail']:.3f} m at "
+                 f"{worst['current']:.1f} m/s towards {worst['direction']:.0f} deg). The estimate "
+                 f"is capped at beta_max = 20 deg, the crab angle a cross-current of "
+                 f"{c_cap:.3f} m/s needs at 1.5 m/s through the water")
     return _row(
         "asymptotic tracking on straight paths",
-        "holds" if ok else "refuted",
+        word,
         f"Straight line in a constant current: the nominal model ends (400 s) within {final:.1e} m "
-        f"of the path from starts 2 to 200 m off; the Otter with its autopilot (0.3 m/s across "
-        f"the path, start 10 m off, gamma = 0.015) stays within {_small(tail)} m over 300-400 s.",
-        f"{_NB02}, section '2. V along the nominal system'; {_NB09}")
+        f"of the path from starts 2 to 200 m off; {otter}.",
+        f"{_NB02}, section '2. V along the nominal system'; {_NB09}, section '2. The "
+        f"single-setup rows'", family="nominal line; Otter line, 50 currents",
+        n=str(len(_Y0) + len(ot)))
 
 
 def tracking_curved():
@@ -325,149 +405,251 @@ def tracking_curved():
     res = _nominal_circle(10.0, 0.0)
     ye = _window(res["t"][0], res["y_e"][0], 300.0)
     delta = float(vf_offset(1.0 / 10.0, _K, _R_MIN))
-    circ = _nominal_circle(20.0, 0.3)
+    circ = _nominal_circle(*_CIRCLE20)
     ye_c = _window(circ["t"][0], circ["y_e"][0], 300.0)
     refuted = np.min(np.abs(ye)) > 0.1 or np.max(np.abs(ye_c)) > 0.01
     return _row(
         "asymptotic tracking on curved paths",
         "refuted" if refuted else "holds",
-        f"Nominal model, 10 m circle, no current: y_e settles at {np.mean(ye):.4f} m = delta "
-        f"({delta:.4f} m), not 0 (it tracks the circle of radius r_v); on a 20 m circle in a "
-        f"constant 0.3 m/s current y_e keeps swinging between {np.min(ye_c):.4f} and "
-        f"{np.max(ye_c):.4f} m after 300 s.",
+        f"Nominal model, 10 m circle, no current: y_e settles at {np.mean(ye):.4f} m against "
+        f"delta = {delta:.4f} m"
+        + (" (it tracks the circle of radius r_v, not the path)" if np.min(np.abs(ye)) > 0.1
+           else "") +
+        "; on a 20 m circle in a constant 0.3 m/s current y_e "
+        + ("keeps swinging" if np.max(np.abs(ye_c)) > 0.01 else "stays") +
+        f" between {np.min(ye_c):.4f} and {np.max(ye_c):.4f} m after 300 s.",
+        f"{_NB09}, section '2. The single-setup rows'; "
         f"{_NB02}, sections '3. The equilibrium is d = r_v' and '4. Where the assumptions "
-        f"break'")
+        f"break'", family="nominal circles of 10 and 20 m", n="2")
 
 
 # ----------------------------------------------------------------------------------------
-# Accuracy (notebook 04's tuned comparison)
+# Accuracy over the declared families (usvlos.paper.families), laws tuned on the held-out
+# training family (usvlos.paper.tuning), paired statistics (usvlos.paper.stats)
 
-def _pct(a, b):
-    return 100.0 * (a / b - 1.0)
-
-
-def accuracy_vs_tlos(results=None):
-    """Better accuracy than TLOS, with the autopilot as the paper has it (no turn feed-forward).
-
-    Examples
-    --------
-    >>> accuracy_vs_tlos()["verdict"]
-    'holds under stated assumptions'
-    """
-    tab = _table("comparison_paths.csv", results).set_index(["path", "law"])["rms_ye"]
-    paths = list(dict.fromkeys(p for p, _ in tab.index))
-    diffs = {p: _pct(tab[(p, "vfalos")], tab[(p, "tlos")]) for p in paths}
-    ok = all(d < 0 for d in diffs.values())
-    text = "; ".join(f"{p} {tab[(p, 'vfalos')]:.3f} vs {tab[(p, 'tlos')]:.3f} m "
-                     f"({diffs[p]:+.1f} %)" for p in paths)
-    return _row(
-        "better accuracy than TLOS on the paper-style paths of lines and turns (autopilot "
-        "without turn feed-forward)",
-        "holds under stated assumptions" if ok else "refuted",
-        f"Tuned laws (same budget), RMS y_e VFALOS vs TLOS on the paper-style paths: {text}. "
-        f"Assumes a heading loop without turn feed-forward, in which every law that does not "
-        f"aim inside the arc lags.",
-        f"{_NB04}, section '2. The paper's three paths'; figures/law_comparison_paths.pdf")
-
-
-def accuracy_vs_tlos_feedforward(results=None):
-    """The same comparison with the autopilot's turn feed-forward ``U kappa``.
-
-    Examples
-    --------
-    >>> accuracy_vs_tlos_feedforward()["verdict"]
-    'refuted'
-    """
-    tab = _table("turn_feedforward.csv", results)
-    ff = tab[tab["turn_ff"].astype(str) == "True"].set_index("law")
-    cols = [c for c in ff.columns if c.startswith("rms_")]
-    better_t = [c for c in cols if ff.loc["vfalos", c] < ff.loc["tlos", c]]
-    better_l = [c for c in cols if ff.loc["vfalos", c] < ff.loc["los", c]]
-    text = "; ".join(f"{c[4:]} {ff.loc['vfalos', c]:.3f} vs TLOS {ff.loc['tlos', c]:.3f} vs "
-                     f"LOS {ff.loc['los', c]:.3f} m" for c in cols)
-    refuted = len(better_t) < len(cols)
-    return _row(
-        "better accuracy than TLOS (and LOS) on the paper-style paths, with the autopilot's "
-        "turn feed-forward",
-        "refuted" if refuted else "holds",
-        f"With the turn feed-forward, each law retuned, RMS y_e of VFALOS: {text}. VFALOS beats "
-        f"TLOS on {len(better_t)} of {len(cols)} scenarios and LOS on {len(better_l)} of "
-        f"{len(cols)}: the advantage disappears once the heading loop does not lag.",
-        f"{_NB04}, section '5. Fair baselines: the turn feed-forward'")
-
-
-def accuracy_vs_vfilos(results=None):
-    """Better accuracy than VFILOS: notebook 04's tuned comparison, the effort-weight x noise
-    grid and the lake Monte Carlo.
-
-    Examples
-    --------
-    >>> accuracy_vs_vfilos()["verdict"]
-    'refuted'
-    """
-    paths = _table("comparison_paths.csv", results).set_index(["path", "law"])["rms_ye"]
-    names = list(dict.fromkeys(p for p, _ in paths.index))
-    d_paths = {p: _pct(paths[(p, "vfalos")], paths[(p, "vfilos")]) for p in names}
-    sens = _table("sensitivity.csv", results)
-    a = sens[sens["law"] == "vfalos"].reset_index(drop=True)
-    i = sens[sens["law"] == "vfilos"].reset_index(drop=True)
-    d_sens = _pct(a["J_paths"], i["J_paths"])
-    mc = _table("lake_monte_carlo.csv", results)
-    mc = mc[mc["metric"] == "rms_ye"].set_index("law")["mean"]
-    d_lake = _pct(mc["vfalos"], mc["vfilos"])
-    wins = int(np.sum(d_sens < 0))
-    refuted = not (all(d < -1.0 for d in d_paths.values()) and np.all(d_sens < -1.0))
-    text = ", ".join(f"{p} {d:+.2f} %" for p, d in d_paths.items())
-    return _row(
-        "better accuracy than VFILOS on the paper-style paths and the modelled lake",
-        "refuted" if refuted else "holds",
-        f"Tuned, RMS y_e of VFALOS relative to VFILOS: {text}; lake Monte Carlo {d_lake:+.2f} %; "
-        f"over the {len(d_sens)} tunings of the effort-weight x noise grid the objective on the "
-        f"paths differs by {d_sens.min():+.2f} to {d_sens.max():+.2f} % (VFALOS lower in {wins}): "
-        f"indistinguishable when both are tuned.",
-        f"{_NB04}, sections '2. The paper's three paths', '3. The lake' and '6. Effort weight "
-        f"and sensor noise'")
+#: the laws run on every family (VFALOS and its peers)
+_FAMILY_LAWS = ("los", "tlos", "vfilos", "vfalos")
+#: the families of paths with turns
+_TURNING = ("circles", "uturn", "lawnmowers", "curves")
+_LABEL = {"los": "LOS", "tlos": "TLOS", "vfilos": "VFILOS", "vfalos": "VFALOS"}
+_SECTION_FAMILIES = f"{_NB09}, section '3. Accuracy over the families'"
 
 
 @functools.cache
-def _straight_comparison(results=None):
-    tuned = _table("tuned_parameters.csv", results)
-    base, _ = load_scenario("uturn")
-    sc = base.replace(path=_paths.Line((0.0, 0.0), (300.0, 0.0)), duration=150.0,
-                      initial=dict(y=5.0, s=0.0))
-    out = {}
-    for r in tuned.itertuples(index=False):
-        if r.law not in ("tlos", "vfilos", "vfalos"):
-            continue
-        known = set(make_law(r.law).parameter_names())      # (the search's own coordinates,
-        params = {k: float(v) for k, v in r._asdict().items()    # such as TLOS' ratio, are not)
-                  if k in known and pd.notna(v)}
-        res = simulate(sc, make_law(r.law, **params), log=False, t_start=20.0)
-        out[r.law] = float(res.metrics(t_start=20.0, parameters=False)["rms_ye"].iloc[0])
-    return out
+def _family_runs(name, turn_ff=False, subsample=1):
+    """One family run with the held-out tuned laws (cached per process)."""
+    from usvlos.paper import families as fm
+    from usvlos.paper import tuning as tu
+    from usvlos.paper.comparison import configure
+    laws = tu.tuned_laws(turn_ff)
+    base = configure(load_scenario("uturn")[0], turn_feedforward=turn_ff)
+    return fm.run_family(fm.family(name), {k: laws[k] for k in _FAMILY_LAWS}, base=base,
+                         subsample=subsample)
 
 
-def accuracy_straight(results=None):
-    """Accuracy on a straight line alone: notebook 04's tuned laws on a 300 m line (the Otter,
-    start 5 m off, the U-turn scenario's 0.2 m/s current towards 60 deg).
+def family_runs(families, turn_ff=False, subsample=1):
+    """The paired runs of ``families`` (one row per scenario, ``rms_<law>`` per law), with
+    a column ``family`` and ``stratum`` = ``"family: sub-family"``.
 
     Examples
     --------
-    >>> accuracy_straight()["verdict"]
-    'holds under stated assumptions'
+    >>> df = family_runs(("uturn",), subsample=5)
+    >>> print(len(df), sorted(df["stratum"].unique()))
+    15 ['uturn: 1.0 m/s', 'uturn: 1.5 m/s', 'uturn: 2.0 m/s']
     """
-    rms = _straight_comparison(None if results is None else str(results))
-    vs_t, vs_i = _pct(rms["vfalos"], rms["tlos"]), _pct(rms["vfalos"], rms["vfilos"])
-    ok = vs_t < -1.0 and vs_i < -1.0
-    return _row(
+    frames = [_family_runs(f, bool(turn_ff), int(subsample)).assign(family=f) for f in families]
+    df = pd.concat(frames, ignore_index=True)
+    df["stratum"] = df["family"] + ": " + df["subfamily"]
+    return df
+
+
+def _failed_pairs(df, peer):
+    return df["failed_vfalos"] | df[f"failed_{peer}"]
+
+
+def family_comparison(families, peer, turn_ff=False, subsample=1, by="stratum", seed=0):
+    """VFALOS against ``peer`` over ``families``: the overall paired summary (stratified by
+    sub-family), one per family and one per ``by`` group.
+
+    Returns
+    -------
+    dict
+        ``overall`` (PairedSummary), ``by_family`` and ``by_group`` (``{label: summary}``),
+        ``n_failed`` (pairs where a run failed: not in the statistics, stated in the row).
+    """
+    df = family_runs(families, turn_ff, subsample)
+    bad = _failed_pairs(df, peer)
+    ok = df[~bad]
+    a, b = ok["rms_vfalos"].to_numpy(), ok[f"rms_{peer}"].to_numpy()
+    return dict(
+        overall=_st.paired_summary(a, b, strata=ok["stratum"].to_numpy(), seed=seed),
+        by_family=_st.paired_by(a, b, ok["family"].to_numpy(),
+                                strata=ok["stratum"].to_numpy(), seed=seed),
+        by_group=_st.paired_by(a, b, ok[by].to_numpy(), seed=seed),
+        n_failed=int(bad.sum()))
+
+
+def _family_row(claim, comps, assumption, families, subsample):
+    """A family row from ``{peer: family_comparison}``: the verdict over every sub-family
+    of every peer."""
+    groups, effect, parts = {}, [], []
+    n = 0
+    for peer, c in comps.items():
+        lab = _LABEL[peer]
+        prefix = f"vs {lab}, " if len(comps) > 1 else ""
+        groups.update({f"{prefix}{k}": v for k, v in c["by_group"].items()})
+        effect.append(f"{lab}: {c['overall'].short()}" if len(comps) > 1
+                      else c["overall"].short())
+        fams = "; ".join(f"{k} {v.short()}" for k, v in c["by_family"].items())
+        failed = (f"; {c['n_failed']} pairs with a failed run left out" if c["n_failed"]
+                  else "")
+        parts.append(f"VFALOS against {lab}: {c['overall'].text()}{failed}. By family: {fams}")
+        n = max(n, c["overall"].n + c["n_failed"])
+    word, boundary = _st.verdict(groups)
+    evidence = (f"RMS y_e after the approach, per scenario (VFALOS - peer) / peer, paired; "
+                f"{'; '.join(parts)}. Sub-families: {boundary}. {assumption}")
+    row = _row(claim, word, evidence, _SECTION_FAMILIES)
+    row.update(family=", ".join(families), n=str(n), effect="; ".join(effect))
+    return row
+
+
+_HELDOUT = ("Laws tuned on the held-out training family (data/results/tuned_heldout.csv); "
+            "beta_max = 20 deg")
+
+
+_ALL = ("lines", "circles", "uturn", "lawnmowers", "curves", "noise")
+
+#: the family rows: their families, the peers VFALOS is paired with, the autopilot (turn
+#: feed-forward or not) and the grouping of the verdict ("stratum": each sub-family of each
+#: family; "family": each family)
+FAMILY_ROWS = {
+    "accuracy_vs_tlos": dict(families=_TURNING, peers=("tlos",), turn_ff=False, by="stratum"),
+    "accuracy_vs_tlos_feedforward": dict(families=_TURNING, peers=("tlos", "los"),
+                                         turn_ff=True, by="family"),
+    "accuracy_vs_vfilos": dict(families=_ALL, peers=("vfilos",), turn_ff=False, by="stratum"),
+    "accuracy_straight": dict(families=("lines",), peers=("tlos", "vfilos"), turn_ff=False,
+                              by="stratum"),
+}
+
+
+def family_comparisons(key, subsample=1):
+    """``{peer: family_comparison}`` of the family row ``key`` of :data:`FAMILY_ROWS`.
+
+    Examples
+    --------
+    >>> c = family_comparisons("accuracy_straight", subsample=10)
+    >>> sorted(c), c["tlos"]["overall"].n
+    (['tlos', 'vfilos'], 10)
+    """
+    if key not in FAMILY_ROWS:
+        raise ValueError(f"key={key!r} is not a family row; choose one of {list(FAMILY_ROWS)}")
+    spec = FAMILY_ROWS[key]
+    return {p: family_comparison(spec["families"], p, spec["turn_ff"], subsample, by=spec["by"])
+            for p in spec["peers"]}
+
+
+def accuracy_vs_tlos(subsample=1):
+    """Better accuracy than TLOS on paths with turns, autopilot without turn feed-forward.
+
+    Examples
+    --------
+    >>> accuracy_vs_tlos(subsample=10)["verdict"] in VERDICTS
+    True
+    """
+    return _family_row(
+        "better accuracy than TLOS on paths with turns (autopilot without turn feed-forward)",
+        family_comparisons("accuracy_vs_tlos", subsample),
+        f"{_HELDOUT}; an autopilot without turn feed-forward.", _TURNING, subsample)
+
+
+def accuracy_vs_tlos_feedforward(subsample=1):
+    """The same comparison, and against LOS, with the autopilot's turn feed-forward
+    ``U kappa`` (every law retuned with it on the training family).
+
+    Examples
+    --------
+    >>> accuracy_vs_tlos_feedforward(subsample=10)["verdict"] in VERDICTS
+    True
+    """
+    return _family_row(
+        "better accuracy than TLOS (and LOS) on paths with turns, with the autopilot's turn "
+        "feed-forward", family_comparisons("accuracy_vs_tlos_feedforward", subsample),
+        f"{_HELDOUT}; the autopilot with turn feed-forward.", _TURNING, subsample)
+
+
+def accuracy_vs_vfilos(subsample=1):
+    """Better accuracy than VFILOS, both tuned on the training family: every family.
+
+    Examples
+    --------
+    >>> accuracy_vs_vfilos(subsample=10)["verdict"] in VERDICTS
+    True
+    """
+    return _family_row(
+        "better accuracy than VFILOS when both are tuned (lines, turns, curves, noise)",
+        family_comparisons("accuracy_vs_vfilos", subsample),
+        f"{_HELDOUT}; an autopilot without turn feed-forward.", _ALL, subsample)
+
+
+def accuracy_straight(subsample=1):
+    """Better accuracy than TLOS and VFILOS on a straight line: the ``lines`` family, split
+    by where the current pushes relative to the start side.
+
+    Examples
+    --------
+    >>> accuracy_straight(subsample=10)["verdict"] in VERDICTS
+    True
+    """
+    return _family_row(
         "better accuracy than TLOS and VFILOS on a straight path",
-        "holds under stated assumptions" if ok else "refuted",
-        f"Tuned laws of notebook 04, Otter on a 300 m line from 5 m off in a 0.2 m/s current, "
-        f"RMS y_e after 20 s: VFALOS {rms['vfalos']:.3f}, VFILOS {rms['vfilos']:.3f}, TLOS "
-        f"{rms['tlos']:.3f} m (VFALOS {vs_t:+.1f} % against TLOS, {vs_i:+.1f} % against VFILOS; "
-        f"on a line VFALOS is ALOS, delta(0) = 0). One line, one current, the tuning "
-        f"without turn feed-forward.",
-        f"{_NB09}; tuned parameters from {_NB04}, section '1. Fair tuning'")
+        family_comparisons("accuracy_straight", subsample),
+        f"{_HELDOUT}; on a line VFALOS is ALOS (delta(0) = 0).", ("lines",), subsample)
+
+
+def family_differences(families, peer, turn_ff=False, subsample=1):
+    """Per-scenario relative differences (VFALOS - peer) / peer, %, with the family and
+    stratum of each scenario (the pairs with a failed run left out)."""
+    df = family_runs(families, turn_ff, subsample)
+    ok = df[~_failed_pairs(df, peer)]
+    d = 100.0 * _st.relative_difference(ok["rms_vfalos"], ok[f"rms_{peer}"])
+    return pd.DataFrame(dict(family=ok["family"].to_numpy(), stratum=ok["stratum"].to_numpy(),
+                             diff_pct=d))
+
+
+def family_figure(panels, ylim=(-100.0, 100.0)):
+    """The whole distribution of the paired differences: a box (5-95 % whiskers) per family
+    and panel, in the paper style.
+
+    Parameters
+    ----------
+    panels : dict
+        ``{title: DataFrame of family_differences}``.
+    ylim : (float, float)
+        Axis limits, % (values outside are drawn at the edge and counted in the title).
+
+    Returns
+    -------
+    Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from usvlos.plotting import style
+    with style():
+        fig, axes = plt.subplots(len(panels), 1, figsize=(3.5, 1.6 * len(panels)),
+                                 sharey=True, squeeze=False)
+        for ax, (title, df) in zip(axes[:, 0], panels.items()):
+            fams = list(dict.fromkeys(df["family"]))
+            data = [np.clip(df.loc[df["family"] == f, "diff_pct"], *ylim) for f in fams]
+            ax.boxplot(data, whis=(5, 95), showfliers=True, flierprops=dict(markersize=1.5))
+            ax.set_xticks(range(1, len(fams) + 1), fams)
+            ax.axhline(0.0, color="0.4", lw=0.6)
+            ax.axhspan(-1.0, 1.0, color="0.85", zorder=0)
+            ax.set_ylim(*ylim)
+            out = int(np.sum((df["diff_pct"] < ylim[0]) | (df["diff_pct"] > ylim[1])))
+            ax.set_title(title + (f" ({out} beyond the axis)" if out else ""), fontsize=7)
+            ax.set_ylabel("VFALOS vs peer [%]")
+        fig.tight_layout()
+    return fig
 
 
 # ----------------------------------------------------------------------------------------
@@ -479,29 +661,56 @@ def _range(df, mask):
     return float(r.min()), float(r.max())
 
 
+def _ratio_finding(lo, hi, tie=0.01):
+    """The words for a range of ratios VFALOS / VFILOS of RMS y_e (lower is better)."""
+    if hi < 1.0 - tie:
+        return "VFALOS better throughout"
+    if lo > 1.0 + tie:
+        return "VFILOS better throughout"
+    if lo >= 1.0 - tie and hi <= 1.0 + tie:
+        return f"a tie (within +/-{100 * tie:.0f} %)"
+    return "the better law changes within the range"
+
+
+def _ratio_verdict(groups, tie=0.01):
+    """A verdict over ``{label: (lo, hi)}`` ratio ranges, and the boundary text."""
+    kinds = {k: ("better" if hi < 1 - tie else "worse" if lo > 1 + tie else
+                 "tie" if lo >= 1 - tie and hi <= 1 + tie else "mixed")
+             for k, (lo, hi) in groups.items()}
+    found = set(kinds.values())
+    word = _st.word_of({k: ("unclear" if v == "mixed" else v) for k, v in kinds.items()})
+    names = {"better": "VFALOS better in", "worse": "VFILOS better in",
+             "tie": "a tie in", "mixed": "the better law changes in"}
+    text = "; ".join(f"{names[w]} " + ", ".join(k for k, v in kinds.items() if v == w)
+                     for w in ("better", "worse", "tie", "mixed") if w in found)
+    return word, text
+
+
 def rejection_periodic():
     """Better disturbance rejection than VFILOS where the crab angle varies periodically:
-    circles in a current (Otter) and a rotating current, gains by design (zeta = 1, 0.5).
+    circles of 5, 10 and 40 m in a current (Otter) and a rotating current, gains by design
+    (zeta = 1, 0.5).
 
     Examples
     --------
     >>> rejection_periodic()["verdict"]
-    'holds under stated assumptions'
+    'depends on the regime'
     """
     circ, rot_k, rot_o, _ = _adaptation_regimes()
-    c_lo, c_hi = _range(circ, np.ones(len(circ), bool))
-    k_lo, k_hi = _range(rot_k, np.ones(len(rot_k), bool))
-    o_lo, o_hi = _range(rot_o, np.ones(len(rot_o), bool))
-    ok = c_hi < 0.99 and k_hi < 0.99 and o_hi < 0.99
+    radius = circ["case"].str.extract(r"R = (\d+) m")[0].astype(float)
+    groups = {f"Otter, R = {R:.0f} m": _range(circ, radius == R) for R in _PERIODIC_RADII}
+    groups["nominal, rotating current"] = _range(rot_k, np.ones(len(rot_k), bool))
+    groups["Otter, rotating current"] = _range(rot_o, np.ones(len(rot_o), bool))
+    word, text = _ratio_verdict(groups)
+    ranges = "; ".join(f"{k} {lo:.3f} to {hi:.3f}" for k, (lo, hi) in groups.items())
     return _row(
         "better anti-interference than VFILOS: periodically varying disturbance",
-        "holds under stated assumptions" if ok else "refuted",
-        f"RMS y_e ratio VFALOS / VFILOS (gains by damping ratio, not tuned away): Otter on a "
-        f"10 m circle in 0.3 and 0.6 m/s currents {c_lo:.3f} to {c_hi:.3f} (up to "
-        f"{100 * (1 - c_lo):.0f} % lower); nominal model in a current turning once in 300 or "
-        f"600 s {k_lo:.3f} to {k_hi:.3f}; Otter, 600 s {o_lo:.3f} to {o_hi:.3f}. Holds where the "
-        f"crab angle varies smoothly and periodically.",
-        f"{_NB08}, section '3. The regimes' (regimes figure, circles and rotating current)")
+        word,
+        f"RMS y_e ratio VFALOS / VFILOS (gains by damping ratio zeta = 1 and 0.5, not tuned "
+        f"away; circles in 0.3 and 0.6 m/s currents, currents turning once in 300 or 600 s): "
+        f"{ranges}. {text[0].upper() + text[1:]}.",
+        f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '3. The regimes'",
+        family="circles 5-40 m, rotating currents", n=str(len(circ) + len(rot_k) + len(rot_o)))
 
 
 def rejection_steps():
@@ -513,16 +722,17 @@ def rejection_steps():
     'refuted'
     """
     step = _adaptation_regimes()[3]
-    z1 = _range(step, step["zeta"] == 1.0)
-    z5 = _range(step, step["zeta"] == 0.5)
-    refuted = z5[1] > 1.01 or z1[1] > 1.01
+    groups = {f"zeta = {z:g}": _range(step, step["zeta"] == z) for z in (1.0, 0.5)}
+    word, _ = _ratio_verdict(groups)
+    text = " and ".join(f"{lo:.3f} to {hi:.3f} at {k} ({_ratio_finding(lo, hi)})"
+                        for k, (lo, hi) in groups.items())
     return _row(
         "better anti-interference than VFILOS: step change of the current",
-        "refuted" if refuted else "holds",
+        word,
         f"Otter, current stepping from 0.3 m/s towards 60 deg to 0.3 or 0.9 m/s towards -60 deg: "
-        f"RMS ratio VFALOS / VFILOS {z1[0]:.3f} to {z1[1]:.3f} at zeta = 1 (a tie) and "
-        f"{z5[0]:.3f} to {z5[1]:.3f} at the higher gain zeta = 0.5 (VFILOS better).",
-        f"{_NB08}, section '3. The regimes'")
+        f"RMS ratio VFALOS / VFILOS {text}.",
+        f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '3. The regimes'",
+        family="current steps (Otter)", n=str(len(step)))
 
 
 #: the speeds of the strong-current check, m/s (around the limits notebook 08 finds; the
@@ -549,14 +759,25 @@ def rejection_strong():
     lim = _strong().set_index(["law", "zeta"])["v_follow"]
     a1, i1 = lim[("vfalos", 1.0)], lim[("vfilos", 1.0)]
     a5, i5 = lim[("vfalos", 0.5)], lim[("vfilos", 0.5)]
-    refuted = a5 < i5 or a1 < i1
+    from usvlos.paper.adaptation import BETA_MAX
+
+    def who(a, i):
+        return ("VFILOS follows stronger currents" if i > a else
+                "VFALOS follows stronger currents" if a > i else "both follow the same")
+    word = ("refuted" if a1 < i1 and a5 < i5 else "holds" if a1 > i1 and a5 > i5 else
+            "tie" if a1 == i1 and a5 == i5 else "depends on the regime")
     return _row(
         "better anti-interference than VFILOS: strong currents",
-        "refuted" if refuted else "holds",
+        word,
         f"Otter, constant current across the path, keeps abs y_e < 1 m after 300 s up to (grid "
-        f"{', '.join(f'{v:.1f}' for v in _STRONG_SPEEDS)} m/s): VFALOS {a1:.1f} m/s, VFILOS {i1:.1f} m/s at zeta = 1; VFALOS {a5:.1f} "
-        f"m/s, VFILOS {i5:.1f} m/s at zeta = 0.5: integral action is the more robust.",
-        f"{_NB08}, section '4. Currents close to the strongest the Otter can take'")
+        f"{', '.join(f'{v:.1f}' for v in _STRONG_SPEEDS)} m/s): VFALOS {a1:.1f} m/s, VFILOS "
+        f"{i1:.1f} m/s at zeta = 1 ({who(a1, i1)}); VFALOS {a5:.1f} m/s, VFILOS {i5:.1f} m/s at "
+        f"zeta = 0.5 ({who(a5, i5)}). Assumes the bound beta_max = "
+        f"{math.degrees(BETA_MAX):.0f} deg on VFALOS' estimate (the package's default is 20 deg, "
+        f"see the row on straight-path tracking).",
+        f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '4. Currents close to "
+        f"the strongest the Otter can take'", family="strong cross-currents (Otter)",
+        n=str(4 * len(_STRONG_SPEEDS)))
 
 
 def lake(results=None):
@@ -578,8 +799,10 @@ def lake(results=None):
         f"mean RMS y_e VFALOS {mc.loc['vfalos', 'mean']:.3f}, VFILOS {mc.loc['vfilos', 'mean']:.3f}, "
         f"TLOS {mc.loc['tlos', 'mean']:.3f} m without turn feed-forward and {ff['vfalos']:.3f}, "
         f"{ff['vfilos']:.3f}, {ff['tlos']:.3f} m with it: evidence about the model, not the lake.",
-        f"{_NB04}, section '3. The lake: Monte Carlo over 100 seeds'; "
-        f"figures/lake_plan_view.pdf, figures/lake_monte_carlo.pdf")
+        f"{_NB04}, section '3. The lake: Monte Carlo over 100 seeds'; {_NB04}, section "
+        f"'5. Fair baselines: the turn feed-forward'; "
+        f"figures/lake_plan_view.pdf, figures/lake_monte_carlo.pdf", family="modelled lake",
+        n=str(int(mc.loc['vfalos', 'n'])))
 
 
 # ----------------------------------------------------------------------------------------
@@ -592,8 +815,14 @@ CLAIMS = (stability_constant_nominal, stability_constant_otter, stability_time_v
           rejection_periodic, rejection_steps, rejection_strong, lake)
 
 
-def claims_table():
+def claims_table(subsample=1):
     """All claims, one row each, in the order of :data:`CLAIMS`.
+
+    Parameters
+    ----------
+    subsample : int
+        Keep every k-th scenario of each family (tests at reduced size; the table of the
+        README and of notebook 09 uses 1, every scenario).
 
     Returns
     -------
@@ -602,11 +831,15 @@ def claims_table():
 
     Examples
     --------
-    >>> tab = claims_table()
-    >>> print(len(tab), list(tab.columns), set(tab["verdict"]) <= set(VERDICTS))
-    14 ['claim', 'verdict', 'evidence', 'where'] True
+    >>> tab = claims_table(subsample=10)
+    >>> print(len(tab), list(tab.columns)[:4], set(tab["verdict"]) <= set(VERDICTS))
+    14 ['claim', 'family', 'n', 'effect'] True
     """
-    return pd.DataFrame([f() for f in CLAIMS], columns=list(COLUMNS))
+    if int(subsample) != subsample or subsample < 1:
+        raise ValueError(f"subsample={subsample!r} must be a positive integer")
+    rows = [f(subsample=int(subsample)) if "subsample" in inspect.signature(f).parameters
+            else f() for f in CLAIMS]
+    return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
 def _cell(text):
@@ -618,12 +851,13 @@ def render_markdown(table):
 
     Examples
     --------
-    >>> t = pd.DataFrame([dict(claim="a", verdict="holds", evidence="x | y", where="nb")])
+    >>> t = pd.DataFrame([dict(claim="a", family="lines", n="98", effect="-1.0 % [-2.0, 0.0]",
+    ...                        verdict="holds", evidence="x | y", where="nb")])
     >>> print(render_markdown(t))
     <!-- claims:start -->
-    | claim | verdict | evidence | where |
-    |---|---|---|---|
-    | a | **holds** | x \\| y | nb |
+    | claim | family | n | effect | verdict | evidence | where |
+    |---|---|---|---|---|---|---|
+    | a | lines | 98 | -1.0 % [-2.0, 0.0] | **holds** | x \\| y | nb |
     <!-- claims:end -->
     """
     missing = [c for c in COLUMNS if c not in table.columns]
@@ -633,9 +867,9 @@ def render_markdown(table):
     if bad:
         raise ValueError(f"verdicts {bad} are not among {VERDICTS}")
     lines = [START, "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    for r in table.itertuples(index=False):
-        lines.append(f"| {_cell(r.claim)} | **{_cell(r.verdict)}** | {_cell(r.evidence)} | "
-                     f"{_cell(r.where)} |")
+    for r in table.to_dict("records"):
+        cells = [f"**{_cell(r[c])}**" if c == "verdict" else _cell(r[c]) for c in COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
     lines.append(END)
     return "\n".join(lines)
 

@@ -15,7 +15,8 @@ The families (all on the Otter with the package's autopilot):
     starts 5 m to either side.
 ``circles``
     Circles of 5, 10, 20, 30 and 40 m, clockwise and anticlockwise, 1.0, 1.5 and 2.0 m/s, no
-    current or 0.2 m/s towards 0, 90, 180 and 270 deg, from 2 m outside.
+    current or 0.2 m/s towards 0, 90, 180 and 270 deg, from 2 m outside; split by speed (the
+    axis along which the comparison with TLOS changes sign).
 ``uturn``
     The U-turn of the scenario file ``uturn`` (line, 180 deg arc of 10 m, line), 1.0 to
     2.0 m/s, no current or 0.1 to 0.3 m/s in 8 directions.
@@ -159,7 +160,7 @@ class Family:
     --------
     >>> f = family("circles")
     >>> print(f.name, f.size, f.split)
-    circles 150 path
+    circles 150 speed
     """
 
     name: str
@@ -261,7 +262,7 @@ FAMILIES = (
                           clockwise=cw, group=f"R = {r:g} m") for r in (5.0, 10.0, 20.0, 30.0, 40.0)
                  for cw in (True, False)),
            speeds=_SPEEDS, current_speeds=(0.0, 0.2), current_directions_deg=_DIRS4,
-           starts=(2.0,), split="path", t_start=60.0),
+           starts=(2.0,), split="speed", t_start=60.0),
     Family("uturn", "the U-turn at 1.0 to 2.0 m/s, currents up to 0.3 m/s in 8 directions",
            (PathSpec("scenario", "U-turn", name="uturn"),), speeds=_SPEEDS,
            current_speeds=(0.0, 0.1, 0.2, 0.3), current_directions_deg=_DIRS8, starts=(5.0,),

@@ -230,3 +230,16 @@ def test_bad_arguments_are_refused():
         cl.claims_table(subsample=0)
     with pytest.raises(ValueError, match="key='x' is not a family row"):
         cl.family_comparisons("x")
+
+
+def test_family_figure_draws_one_log_panel_per_comparison():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    diffs = cl.family_differences(("uturn", "curves"), "tlos", subsample=5)
+    fig = cl.family_figure({"a": diffs, "b": diffs.assign(diff_pct=0.5 * diffs["diff_pct"])})
+    try:
+        assert len(fig.axes) == 2 and all(ax.get_yscale() == "log" for ax in fig.axes)
+        assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["uturn", "curves"]
+    finally:
+        plt.close(fig)

@@ -616,39 +616,51 @@ def family_differences(families, peer, turn_ff=False, subsample=1):
                              diff_pct=d))
 
 
-def family_figure(panels, ylim=(-100.0, 100.0)):
-    """The whole distribution of the paired differences: a box (5-95 % whiskers) per family
-    and panel, in the paper style.
+def _minor_label(v, _pos=None):
+    """Minor log ticks labelled at 2 and 5 times a power of ten only."""
+    if v <= 0:
+        return ""
+    lead = round(v / 10 ** math.floor(math.log10(v)))
+    return f"{v:g}" if lead in (2, 5) else ""
+
+
+def family_figure(panels):
+    """The whole distribution of the paired differences: a box (5-95 % whiskers, the
+    scenarios beyond them as dots) per family and panel, as the ratio VFALOS / peer of the
+    RMS cross-track error on a log axis (a halving and a doubling equally far from 1), in the
+    paper style; the band marks +/-1 %.
 
     Parameters
     ----------
     panels : dict
         ``{title: DataFrame of family_differences}``.
-    ylim : (float, float)
-        Axis limits, % (values outside are drawn at the edge and counted in the title).
 
     Returns
     -------
     Figure
     """
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     from usvlos.plotting import style
     with style():
-        fig, axes = plt.subplots(len(panels), 1, figsize=(3.5, 1.6 * len(panels)),
-                                 sharey=True, squeeze=False)
+        fig, axes = plt.subplots(len(panels), 1, figsize=(3.5, 1.7 * len(panels)),
+                                 squeeze=False)
         for ax, (title, df) in zip(axes[:, 0], panels.items()):
             fams = list(dict.fromkeys(df["family"]))
-            data = [np.clip(df.loc[df["family"] == f, "diff_pct"], *ylim) for f in fams]
+            data = [1.0 + df.loc[df["family"] == f, "diff_pct"].to_numpy() / 100.0
+                    for f in fams]
             ax.boxplot(data, whis=(5, 95), showfliers=True, flierprops=dict(markersize=1.5))
-            ax.set_xticks(range(1, len(fams) + 1), fams)
-            ax.axhline(0.0, color="0.4", lw=0.6)
-            ax.axhspan(-1.0, 1.0, color="0.85", zorder=0)
-            ax.set_ylim(*ylim)
-            out = int(np.sum((df["diff_pct"] < ylim[0]) | (df["diff_pct"] > ylim[1])))
-            ax.set_title(title + (f" ({out} beyond the axis)" if out else ""), fontsize=7)
-            ax.set_ylabel("VFALOS vs peer [%]")
-        fig.tight_layout()
+            ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            span = max(np.max(d) for d in data) / min(np.min(d) for d in data)
+            ax.yaxis.set_minor_formatter(FuncFormatter(
+                (lambda v, _: f"{v:g}") if span < 3.0 else _minor_label))
+            ax.set_xticks(range(1, len(fams) + 1), fams, rotation=20)
+            ax.axhspan(0.99, 1.01, color="0.8", zorder=0)
+            ax.axhline(1.0, color="0.4", lw=0.6)
+            ax.set_title(title, fontsize=7)
+            ax.set_ylabel("RMS VFALOS / peer")
     return fig
 
 

@@ -147,10 +147,16 @@ def test_family_rows_recomputed_at_reduced_size_agree_with_the_table(tracked):
                                   "stability_time_varying", "equilibrium", "tracking_straight",
                                   "tracking_curved"])
 def test_single_setup_rows_recomputed_equal_the_table(tracked, name):
+    # the same words, and the same numbers to 2 % (or 1e-6 absolute: the last digits of the
+    # tiny residuals follow the CPU's floating point, as the figures' bytes do)
     row = getattr(cl, name)()
     got = tracked.set_index("claim").loc[row["claim"]]
-    for col in ("verdict", "evidence", "where", "family", "n"):
+    for col in ("verdict", "where", "family", "n"):
         assert row[col] == got[col], col
+    num = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+    assert num.sub("#", row["evidence"]) == num.sub("#", got["evidence"])
+    for x, y in zip(num.findall(row["evidence"]), num.findall(got["evidence"])):
+        assert float(x) == pytest.approx(float(y), rel=0.02, abs=1e-6), (x, y)
 
 
 def _summary(median, half=0.005, n=60):

@@ -233,27 +233,45 @@ class Disturbance:
 
 @dataclass(frozen=True, eq=False)
 class SensorNoise:
-    """White Gaussian measurement noise on position (each axis) and heading, seeded.
+    """White Gaussian measurement noise on position (each axis) and heading, seeded, plus a
+    constant compass bias.
 
-    The guidance and the autopilot see ``x + n_x, y + n_y, psi + n_psi``, drawn once per
-    guidance update (GNSS and compass at the loop rate).
+    The guidance and the autopilot see ``x + n_x, y + n_y, psi + heading_bias + n_psi``, the
+    noise drawn once per guidance update (GNSS and compass at the loop rate). The bias is a
+    sensor fault: the same offset of the measured heading for the whole run.
+
+    Parameters
+    ----------
+    position_std : float
+        Standard deviation of the position noise on each axis, m (>= 0).
+    heading_std : float
+        Standard deviation of the heading noise, rad (>= 0).
+    heading_bias : float
+        Constant error of the measured heading, rad (finite; > 0: the compass reads more
+        than the true heading).
 
     Examples
     --------
     >>> SensorNoise(position_std=0.5, heading_std=np.deg2rad(1)).position_std
     0.5
+    >>> table = SensorNoise(heading_bias=0.05).sample(np.array([0, 1]), np.zeros(1), 2)
+    >>> print(table.shape, table[:, 0, 2])
+    (2, 1, 3) [0.05 0.05]
     """
 
     position_std: float = 0.0
     heading_std: float = 0.0
+    heading_bias: float = 0.0
 
     def __post_init__(self):
         _scalar(check_nonnegative, "position_std", self.position_std)
         _scalar(check_nonnegative, "heading_std", self.heading_std)
+        _scalar(check_finite, "heading_bias", self.heading_bias)
 
     def sample(self, seeds, times, n):
+        bias = np.array([0.0, 0.0, float(self.heading_bias)])
         if self.position_std == 0 and self.heading_std == 0:
-            return np.zeros((n, 1, 3))
+            return np.zeros((n, 1, 3)) + bias
         std = np.array([self.position_std, self.position_std, self.heading_std])
         return _per_run(seeds, _STREAM_NOISE,
-                        lambda rng: rng.standard_normal((times.size, 3)) * std)
+                        lambda rng: rng.standard_normal((times.size, 3)) * std) + bias

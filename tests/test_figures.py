@@ -59,7 +59,7 @@ from usvlos.plotting import COLUMN, DOUBLE, small_texts  # noqa: E402
 
 def test_registry_names_known_experiments_and_figures():
     assert figures.FIGURES == tuple(figures.REGISTRY)
-    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 15
+    assert "lake_plan_view" in figures.FIGURES and len(figures.FIGURES) == 19
     for name, (fn, deps) in figures.REGISTRY.items():
         assert callable(fn) and all(d in figures.EXPERIMENTS for d in deps), name
     for name, (fn, deps) in figures.EXPERIMENTS.items():
@@ -121,12 +121,22 @@ def small_data():
         s4[m] = 1.0 + s4["delta"] * s4["gamma"] + s4["r_min"] / 10
     s4 = sf._with_bias(s4)
     from usvlos.paper import adaptation as ada
+    from usvlos.paper import regimes as rg
     return {"turning_circles": figures.turning_circles(duration=40.0), "tuning": tuning,
             "paths": paths, "lake": lake, "envelopes": env, "kr_tables": {"uturn": kr},
             "dg_tables": {"uturn": dg}, "sweep_4d": s4, "heading_lag": 18.0,
             "adaptation_linear": ada.linear_view()[:2],
             "adaptation_regimes": ada.default_regimes(),
-            "adaptation_strong": ada.strong_current(ul.vessels.Otter(), (0.0, 1.0, 2.0))[0]}
+            "adaptation_strong": ada.strong_current(ul.vessels.Otter(), (0.0, 1.0, 2.0))[0],
+            "regime_radius_current": rg.radius_current_map(radii=(5.0, 20.0),
+                                                           current_speeds=(0.0, 0.3),
+                                                           directions_deg=(0, 180), duration=40.0),
+            "regime_direction": rg.direction_map(current_speeds=(0.2,),
+                                                 directions_deg=(0, 90, 180, 270), duration=40.0),
+            "regime_speed_radius": rg.speed_radius_map(speeds=(1.0, 2.0), radii=(10.0,),
+                                                       directions_deg=(0, 180), duration=40.0),
+            "regime_strong": rg.strong_current(cross_speeds=(0.0, 0.8), duration=60.0,
+                                               t_from=40.0)}
 
 
 @pytest.mark.parametrize("name", figures.FIGURES)

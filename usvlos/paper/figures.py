@@ -23,6 +23,8 @@ from usvlos.guidance.kernels import vf_offset
 from usvlos.maneuvers import turning_circle as _turning_circle
 from usvlos.paper import adaptation as ada
 from usvlos.paper import comparison as cmp
+from usvlos.paper import regime_figures as rgf
+from usvlos.paper import regimes as rg
 from usvlos.paper import sweep_figures as sf
 from usvlos.plotting import COLUMN, export, style
 from usvlos.vessels import Otter
@@ -92,6 +94,10 @@ EXPERIMENTS = {
     "adaptation_linear": (lambda: ada.linear_view()[:2], ()),
     "adaptation_regimes": (ada.default_regimes, ()),
     "adaptation_strong": (lambda: ada.strong_current(Otter(), ada.STRONG_SPEEDS)[0], ()),
+    "regime_radius_current": (rg.radius_current_map, ()),
+    "regime_direction": (rg.direction_map, ()),
+    "regime_speed_radius": (rg.speed_radius_map, ()),
+    "regime_strong": (rg.strong_current, ()),
 }
 
 #: ``{figure: (function, (experiments it draws, in order))}``
@@ -111,6 +117,12 @@ REGISTRY = {
     "adaptation_bode": (lambda lv: ada.bode_figure(*lv), ("adaptation_linear",)),
     "adaptation_regimes": (lambda rg: ada.regimes_figure(*rg), ("adaptation_regimes",)),
     "adaptation_strong_current": (ada.strong_current_figure, ("adaptation_strong",)),
+    "regime_radius_current_maps": (rgf.ratio_maps, ("regime_radius_current",)),
+    "regime_direction_polar": (rgf.direction_figure, ("regime_direction",)),
+    "regime_speed_radius_maps": (lambda fam: rgf.ratio_maps(fam, "speed", "radius"),
+                                 ("regime_speed_radius",)),
+    "regime_strong_current": (lambda st: rgf.strong_current_figure(
+        st, {b: rg.strong_onset(np.deg2rad(b)) for b in rg.BETA_MAX_DEG[:1]}), ("regime_strong",)),
 }
 
 #: the names of every figure that ``make figures`` writes

@@ -74,7 +74,7 @@ CURRENT_SPEEDS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
 #: current directions of the circle maps and of the robustness families, deg
 DIRECTIONS_DEG = tuple(range(0, 360, 30))
 #: current directions of the polar map on the line, deg
-POLAR_DIRECTIONS_DEG = tuple(range(0, 360, 15))
+POLAR_DIRECTIONS_DEG = tuple(range(0, 360, 5))
 #: desired speeds of the speed x radius map, m/s
 SPEEDS = (1.0, 1.25, 1.5, 1.75, 2.0)
 #: cross-current speeds of the strong-current lines, m/s
@@ -498,7 +498,7 @@ def saturation(r_max=0.15, thrust_fraction=0.6, radii=(5.0, 10.0, 20.0), current
     -------
     (family, windup)
         ``family``: the paired table with a ``limit`` column (``"nominal"``,
-        ``"yaw rate"``, ``"thrust"``); ``windup``: per limit and path, VFALOS' largest
+        ``"yaw rate <= 0.15 rad/s"``, ``"thrust x 0.6"`` at the defaults); ``windup``: per limit and path, VFALOS' largest
         ``|beta_hat|`` (deg), the share of runs whose estimate reaches the bound
         ``beta_max``, and VFILOS' largest ``|atan(sigma y_int / Delta)|`` (deg: the heading
         correction its integral holds on the path).
@@ -514,8 +514,8 @@ def saturation(r_max=0.15, thrust_fraction=0.6, radii=(5.0, 10.0, 20.0), current
                                n_min=nom.n_min * math.sqrt(thrust_fraction),
                                name=f"Otter, thrust x {thrust_fraction:g}")
     limits = {"nominal": (nom, design_autopilot(nom)),
-              "yaw rate": (nom, design_autopilot(nom, r_max=float(r_max))),
-              "thrust": (weak, design_autopilot(nom))}
+              f"yaw rate <= {r_max:g} rad/s": (nom, design_autopilot(nom, r_max=float(r_max))),
+              f"thrust x {thrust_fraction:g}": (weak, design_autopilot(nom))}
     laws = tuned_laws() if laws is None else laws
     frames, wind = [], []
     for label, (vessel, ctrl) in limits.items():
@@ -600,7 +600,7 @@ def _family_row(claim, family, by, peer, family_text, where, law="vfalos"):
     parts = "; ".join(f"{k}: {s.short()}" for k, s in subs.items())
     fail = f"; {failed} pairs left out (a run failed)" if failed else ""
     return dict(claim=claim, verdict=word,
-                evidence=(f"{family_text}; {n} paired scenarios. RMS y_e of VFALOS relative to "
+                evidence=(f"{family_text[:1].upper()}{family_text[1:]}; {n} paired scenarios. RMS y_e of VFALOS relative to "
                           f"{_LABEL[peer]}, median [95 % CI] per sub-family: {parts}{fail}. "
                           f"{boundary[0].upper() + boundary[1:]}."),
                 where=where)
@@ -641,6 +641,36 @@ def _strong_row(strong, where, excess_threshold=0.05):
         where=where)
 
 
+def _values(x, unit):
+    v = sorted(set(np.round(np.asarray(x, dtype=float), 6)))
+    return ", ".join(f"{a:g}" for a in v) + unit
+
+
+def _grid_text(fam):
+    """The family's grid in words, from the table itself."""
+    parts = []
+    if "radius" in fam:
+        r = fam["radius"].to_numpy(float)
+        circ = r[np.isfinite(r)]
+        names = []
+        if np.any(~np.isfinite(r)):
+            names.append("a straight line")
+        if circ.size:
+            names.append(f"circles of R = {_values(circ, ' m')} both ways")
+        parts.append(" and ".join(names))
+    parts.append(f"desired speed {_values(fam['speed'], ' m/s')}")
+    parts.append(f"currents {_values(fam['current_speed'], ' m/s')} x "
+                 f"{fam['direction_deg'].nunique()} directions")
+    for col, word in (("plant", "plants"), ("limit", "limits"), ("bias_deg", "compass bias")):
+        if col in fam:
+            vals = (_values(fam[col], " deg") if col == "bias_deg"
+                    else ", ".join(dict.fromkeys(map(str, fam[col]))))
+            parts.append(f"{word} {vals}")
+    if fam["seed"].nunique() > 1:
+        parts.append(f"{fam['seed'].nunique()} seeds")
+    return "; ".join(parts)
+
+
 def _windup_text(windup):
     parts = []
     for lim, g in windup.groupby("limit", sort=False):
@@ -670,58 +700,28 @@ def claim_rows(results, where=WHERE):
     """
     rows = []
     setting = "tuned gains of notebook 04, autopilot without turn feed-forward"
+    specs = (
+        ("radius_current", "radius", "on circles in a current", "1. Radius x current"),
+        ("direction", "current_speed", "on a straight line in a current",
+         "2. Current direction"),
+        ("speed_radius", "speed", "on circles at other desired speeds", "3. Speed x radius"),
+        ("off_design", "speed", "off the design speed (tuned at 1.5 m/s)",
+         "5. Off the design speed"),
+        ("mismatch", "plant", "under model mismatch (autopilot designed on the nominal Otter)",
+         "6. Model mismatch"),
+        ("saturation", "limit", "with tighter actuator limits", "7. Actuator saturation"),
+        ("bias", "bias_deg", "with a compass bias", "8. Sensor faults"),
+    )
     for peer in PEERS:
-        if "radius_current" in results:
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} on circles in a current",
-                results["radius_current"], "radius", peer,
-                f"Circles of 5-40 m both ways x currents 0-0.5 m/s x 12 directions, Otter at "
-                f"1.5 m/s, {setting}", f"{where}, section '1. Radius x current'"))
-        if "direction" in results:
-            fam = results["direction"]
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} on a straight line in a current",
-                fam, "current_speed", peer,
-                f"Straight line from 5 m off, currents {fam['current_speed'].min():.1f}-"
-                f"{fam['current_speed'].max():.1f} m/s x {fam['direction_deg'].nunique()} "
-                f"directions, {setting}", f"{where}, section '2. Current direction'"))
-        if "speed_radius" in results:
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} at speeds 1.0-2.0 m/s on circles",
-                results["speed_radius"], "speed", peer,
-                f"Circles of 5-40 m both ways x desired speeds 1.0-2.0 m/s in a 0.2 m/s "
-                f"current, 12 directions, {setting}", f"{where}, section '3. Speed x radius'"))
-        if "off_design" in results:
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} off the design speed (tuned at "
-                f"1.5 m/s)", results["off_design"], "speed", peer,
-                f"Line and circles of 10, 20, 40 m both ways, currents 0.1 and 0.3 m/s x 12 "
-                f"directions, desired speed 1.0 / 1.5 / 2.0 m/s, {setting}",
-                f"{where}, section '5. Off the design speed'"))
-        if "mismatch" in results:
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} under model mismatch",
-                results["mismatch"], "plant", peer,
-                "Autopilot designed on the nominal Otter, plant mass or linear damping "
-                "+/-30 %; line and circles of 10, 20, 40 m both ways, currents 0.1 and 0.3 "
-                "m/s x 12 directions, tuned gains", f"{where}, section '6. Model mismatch'"))
-        if "saturation" in results:
-            fam, wind = results["saturation"]
-            r = _family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} with tighter actuator limits",
-                fam, "limit", peer,
-                "Circles of 5, 10, 20 m both ways, currents 0.1 and 0.3 m/s x 12 directions; "
-                "nominal limits, desired yaw rate limited to 0.15 rad/s, or 60 % of the "
-                "thrust, tuned gains", f"{where}, section '7. Actuator saturation'")
-            r["evidence"] += f" Wind-up of the estimates: {_windup_text(wind)}."
+        for key, by, what, section in specs:
+            if key not in results:
+                continue
+            fam = results[key][0] if key == "saturation" else results[key]
+            r = _family_row(f"VFALOS more accurate than {_LABEL[peer]} {what}", fam, by, peer,
+                            f"{_grid_text(fam)}; {setting}", f"{where}, section '{section}'")
+            if key == "saturation":
+                r["evidence"] += f" Wind-up of the estimates: {_windup_text(results[key][1])}."
             rows.append(r)
-        if "bias" in results:
-            rows.append(_family_row(
-                f"VFALOS more accurate than {_LABEL[peer]} with a compass bias",
-                results["bias"], "bias_deg", peer,
-                "Constant compass bias 0 / -3 / +3 deg; line and circles of 10, 20, 40 m both "
-                "ways, currents 0.1 and 0.3 m/s x 12 directions, tuned gains",
-                f"{where}, section '8. Sensor faults'"))
     if "strong" in results:
         rows.insert(0, _strong_row(results["strong"], f"{where}, section '4. Strong currents'"))
     rows.append(dict(

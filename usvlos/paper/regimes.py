@@ -27,8 +27,8 @@ Experiments (each returns data; :mod:`usvlos.paper.regime_figures` draws it):
     1.0 and 2.0 m/s; the plant's mass and linear damping +/-30 % under the autopilot designed
     on the nominal Otter; tighter yaw-rate and thrust limits (with the adaptive estimate's
     wind-up); a constant compass bias.
-:func:`claim_rows`
-    Rows ``{claim, verdict, evidence, where}`` for the claims table, the evidence text made
+:func:`compute_all`, :func:`claim_rows`
+    Every experiment at the sizes of notebook 10, and rows ``{claim, verdict, evidence, where}`` for the claims table, the evidence text made
     from the computed numbers, including the two faults this package cannot model (one
     weaker thruster; GNSS at 1 Hz with latency), stated as not testable with the reason.
 """
@@ -59,6 +59,7 @@ __all__ = [
     "ratio_table", "radius_current_map", "direction_map", "speed_radius_map",
     "strong_current", "strong_onset", "off_design_speed", "mismatched_vessels",
     "model_mismatch", "saturation", "compass_bias", "summaries", "claim_rows",
+    "NOTEBOOK_DIRECTIONS_DEG", "compute_all",
 ]
 
 #: the laws every family runs: VFALOS and its two peers of the paper
@@ -73,6 +74,9 @@ RADII = (5.0, 10.0, 15.0, 20.0, 30.0, 40.0)
 CURRENT_SPEEDS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
 #: current directions of the circle maps and of the robustness families, deg
 DIRECTIONS_DEG = tuple(range(0, 360, 30))
+#: the current directions notebook 10 uses on the circle and robustness families, deg (its
+#: rows quote the numbers of these sizes)
+NOTEBOOK_DIRECTIONS_DEG = tuple(range(0, 360, 60))
 #: current directions of the polar map on the line, deg
 POLAR_DIRECTIONS_DEG = tuple(range(0, 360, 5))
 #: desired speeds of the speed x radius map, m/s
@@ -678,6 +682,21 @@ def _windup_text(windup):
                      f"(at the bound in {100 * g['share_at_bound'].mean():.0f} % of runs), "
                      f"VFILOS's integral up to {g['vfilos_max_deg'].max():.1f} deg")
     return "; ".join(parts)
+
+
+def compute_all(directions_deg=NOTEBOOK_DIRECTIONS_DEG, laws=None):
+    """Every experiment of the claim rows, with the arguments notebook 10 uses (about a
+    minute warm at the default six directions): the ``results`` of :func:`claim_rows`, so
+    that ``claim_rows(compute_all())`` gives the rows the notebook prints."""
+    d = tuple(directions_deg)
+    return {"radius_current": radius_current_map(directions_deg=d, laws=laws),
+            "direction": direction_map(laws=laws),
+            "speed_radius": speed_radius_map(directions_deg=d, laws=laws),
+            "strong": strong_current(laws=laws),
+            "off_design": off_design_speed(directions_deg=d, laws=laws),
+            "mismatch": model_mismatch(directions_deg=d, laws=laws),
+            "saturation": saturation(directions_deg=d, laws=laws),
+            "bias": compass_bias(directions_deg=d, laws=laws)}
 
 
 def claim_rows(results, where=WHERE):

@@ -161,3 +161,26 @@ def test_the_default_families_hold_at_least_50_paired_scenarios_per_sub_family_a
     assert 2 * len(rg.CURRENT_SPEEDS) * len(rg.DIRECTIONS_DEG) >= 50          # per radius
     assert len(rg.POLAR_DIRECTIONS_DEG) >= 50                     # per current speed, the line
     assert 2 * len(rg.RADII) * len(rg.DIRECTIONS_DEG) >= 50                     # per speed
+
+
+def test_regime_figures_draw_the_ratio_centred_at_1_and_export_the_same_bytes_twice(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from usvlos.paper import regime_figures as rgf
+    from usvlos.plotting import export
+
+    fam = _synthetic((0.8, 1.25)).assign(radius=np.repeat([5.0, 40.0], 30),
+                                         current_speed=np.tile([0.1, 0.3], 30))
+    fig = rgf.ratio_maps(fam)
+    try:
+        mesh = fig.axes[0].collections[0]
+        assert mesh.norm.vcenter == 1.0 and mesh.get_cmap().name == rgf.CMAP
+        assert mesh.get_array().filled(np.nan).ravel() == pytest.approx([0.8, 0.8, 1.25, 1.25])
+    finally:
+        plt.close(fig)
+    files = []
+    for out in ("a", "b"):                    # drawn afresh and exported, as make figures does
+        fig = rgf.ratio_maps(fam)
+        files.append([open(f, "rb").read() for f in export(fig, "m", tmp_path / out)])
+        plt.close(fig)
+    assert files[0] == files[1] and b"CreationDate" not in files[0][0]

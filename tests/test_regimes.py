@@ -184,3 +184,16 @@ def test_regime_figures_draw_the_ratio_centred_at_1_and_export_the_same_bytes_tw
         files.append([open(f, "rb").read() for f in export(fig, "m", tmp_path / out)])
         plt.close(fig)
     assert files[0] == files[1] and b"CreationDate" not in files[0][0]
+
+
+def test_a_scenario_file_sets_the_compass_bias_in_degrees(tmp_path):
+    from usvlos.scenario_files import load_scenario
+    f = tmp_path / "biased.toml"
+    f.write_text('name = "biased"\nduration = 10.0\n[vessel]\nmodel = "otter"\n[path]\n'
+                 'type = "line"\nstart = [0, 0]\nend = [100, 0]\n[noise]\nheading_bias_deg = 2.0\n')
+    sc, _ = load_scenario(str(f))
+    assert sc.noise.heading_bias == pytest.approx(math.radians(2.0))
+    assert sc.noise.position_std == 0.0 and sc.noise.heading_std == 0.0
+    f.write_text(f.read_text().replace("heading_bias_deg = 2.0", "heading_offset = 2.0"))
+    with pytest.raises(ValueError, match="heading_offset"):
+        load_scenario(str(f))

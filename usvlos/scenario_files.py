@@ -72,7 +72,7 @@ LAW_ANGLES = frozenset({"beta_max", "chi_inf"})
 #: The angle entries of the other tables of a scenario file (``NAME_deg`` allowed there).
 ANGLES = {"path": frozenset({"start_angle", "heading"}),
           "current": frozenset({"direction", "direction_std"}),
-          "noise": frozenset({"heading_std"}),
+          "noise": frozenset({"heading_std", "heading_bias"}),
           "initial": frozenset({"psi"}),
           "speed": frozenset({"chi_max"}),
           "laws": LAW_ANGLES}
@@ -336,7 +336,7 @@ def load_scenario(name_or_file):
         if "noise" in doc:
             n = _take(to_radians(_table(doc["noise"], f"{where} [noise]"), f"{where} [noise]",
                                  ANGLES["noise"]), f"{where} [noise]",
-                      {"position_std", "heading_std"})
+                      {"position_std", "heading_std", "heading_bias"})
             kw["noise"] = SensorNoise(**n)
         if "initial" in doc:
             kw["initial"] = to_radians(_table(doc["initial"], f"{where} [initial]"),

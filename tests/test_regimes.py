@@ -197,3 +197,16 @@ def test_a_scenario_file_sets_the_compass_bias_in_degrees(tmp_path):
     f.write_text(f.read_text().replace("heading_bias_deg = 2.0", "heading_offset = 2.0"))
     with pytest.raises(ValueError, match="heading_offset"):
         load_scenario(str(f))
+
+
+def test_a_compass_bias_leaves_los_at_minus_delta_tan_b():
+    """docs/theory.md (the autopilot): psi_m = psi + b; LOS settles where its lookahead makes
+    up the bias."""
+    import usvlos as ul
+    b = math.radians(3.0)
+    sc = rg._base().replace(path=rg.line(), duration=300.0, noise=SensorNoise(heading_bias=b),
+                            initial=dict(x=0.0, y=0.0, psi=0.0, u=1.5, s=0.0))
+    res = ul.simulate(sc, ul.guidance.LOS(delta=5.0), columns=["y_e"])
+    tail = res["y_e"][0][res["t"][0] >= 250.0]
+    assert np.mean(tail) == pytest.approx(-5.0 * math.tan(b), abs=1e-6)
+    assert np.ptp(tail) < 1e-6

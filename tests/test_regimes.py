@@ -1,6 +1,7 @@
 """Regime maps and robustness families (usvlos.paper.regimes) at reduced sizes."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -210,3 +211,15 @@ def test_a_compass_bias_leaves_los_at_minus_delta_tan_b():
     tail = res["y_e"][0][res["t"][0] >= 250.0]
     assert np.mean(tail) == pytest.approx(-5.0 * math.tan(b), abs=1e-6)
     assert np.ptp(tail) < 1e-6
+
+
+def test_readme_regimes_block_is_the_tracked_table():
+    """The README's regimes block is data/results/regimes_claims.csv rendered; notebook 10
+    fails when that CSV is not the one it computes."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    table = pd.read_csv(rg.TABLE, dtype=str, keep_default_na=False)
+    block = rg.render_markdown(table)
+    assert block in readme, "README's regimes block is stale: python -m usvlos.paper.regimes " \
+        "--from-csv data/results/regimes_claims.csv --readme README.md"
+    assert rg.replace_block(readme, block) == readme
+    assert len(table) >= 10 and set(table.columns) == set(rg.COLUMNS)

@@ -858,8 +858,9 @@ def _cell(text):
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def render_markdown(table):
-    """The table as Markdown, between the marker lines :data:`START` and :data:`END`.
+def render_markdown(table, columns=COLUMNS, start=START, end=END):
+    """The table as Markdown, between the marker lines ``start`` and ``end`` (default
+    :data:`START` and :data:`END`), the columns ``columns`` (default :data:`COLUMNS`).
 
     Examples
     --------
@@ -872,23 +873,24 @@ def render_markdown(table):
     | a | lines | 98 | -1.0 % [-2.0, 0.0] | **holds** | x \\| y | nb |
     <!-- claims:end -->
     """
-    missing = [c for c in COLUMNS if c not in table.columns]
+    missing = [c for c in columns if c not in table.columns]
     if missing:
-        raise ValueError(f"table lacks the columns {missing}; it needs {list(COLUMNS)}")
+        raise ValueError(f"table lacks the columns {missing}; it needs {list(columns)}")
     bad = sorted(set(table["verdict"]) - set(VERDICTS))
     if bad:
         raise ValueError(f"verdicts {bad} are not among {VERDICTS}")
-    lines = [START, "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines = [start, "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for r in table.to_dict("records"):
-        cells = [f"**{_cell(r[c])}**" if c == "verdict" else _cell(r[c]) for c in COLUMNS]
+        cells = [f"**{_cell(r[c])}**" if c == "verdict" else _cell(r[c]) for c in columns]
         lines.append("| " + " | ".join(cells) + " |")
-    lines.append(END)
+    lines.append(end)
     return "\n".join(lines)
 
 
-def replace_block(text, block):
-    """``text`` with the lines from :data:`START` to :data:`END` replaced by ``block``; if the
-    markers are absent, ``block`` is appended under :data:`HEADING`.
+def replace_block(text, block, start=START, end=END, heading=HEADING):
+    """``text`` with the lines from ``start`` to ``end`` (default :data:`START` to
+    :data:`END`) replaced by ``block``; if the markers are absent, ``block`` is appended
+    under ``heading`` (default :data:`HEADING`).
 
     Examples
     --------
@@ -900,14 +902,14 @@ def replace_block(text, block):
     b
     <BLANKLINE>
     """
-    n_start, n_end = text.count(START), text.count(END)
+    n_start, n_end = text.count(start), text.count(end)
     if n_start == 0 and n_end == 0:
-        return text.rstrip("\n") + f"\n\n{HEADING}\n\n{block}\n"
-    if n_start != 1 or n_end != 1 or text.index(START) > text.index(END):
-        raise ValueError(f"the text must hold the markers {START!r} and {END!r} once each, in "
+        return text.rstrip("\n") + f"\n\n{heading}\n\n{block}\n"
+    if n_start != 1 or n_end != 1 or text.index(start) > text.index(end):
+        raise ValueError(f"the text must hold the markers {start!r} and {end!r} once each, in "
                          f"that order (found {n_start} and {n_end})")
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
     return head + block + tail
 
 

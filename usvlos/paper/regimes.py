@@ -59,7 +59,8 @@ __all__ = [
     "ratio_table", "radius_current_map", "direction_map", "speed_radius_map",
     "strong_current", "strong_onset", "off_design_speed", "mismatched_vessels",
     "model_mismatch", "saturation", "compass_bias", "summaries", "claim_rows",
-    "NOTEBOOK_DIRECTIONS_DEG", "compute_all",
+    "NOTEBOOK_DIRECTIONS_DEG", "compute_all", "COLUMNS", "START", "END", "HEADING", "TABLE",
+    "rows_table", "render_markdown", "replace_block", "main",
 ]
 
 #: the laws every family runs: VFALOS and its two peers of the paper
@@ -757,3 +758,82 @@ def claim_rows(results, where=WHERE):
                   "at another rate and no delay line for a latency."),
         where=f"{where}, section '8. Sensor faults'"))
     return rows
+
+
+# ----------------------------------------------------------------------------------------
+# The README block of these rows (beside the claims table of :mod:`usvlos.paper.claims`)
+
+#: the columns of the rows, of their CSV and of the README block
+COLUMNS = ("claim", "verdict", "evidence", "where")
+#: the marker lines of the README block
+START, END = "<!-- regimes:start -->", "<!-- regimes:end -->"
+HEADING = "## Regimes and robustness, checked"
+#: the tracked CSV of the rows that notebook 10 computes (written with USVLOS_WRITE_RESULTS=1)
+TABLE = RESULTS / "regimes_claims.csv"
+
+
+def rows_table(rows):
+    """The rows of :func:`claim_rows` as a table of strings, columns :data:`COLUMNS`.
+
+    Examples
+    --------
+    >>> t = rows_table([dict(claim="a", verdict="tie", evidence="1.0 %", where="nb")])
+    >>> print(t.to_csv(index=False).strip())
+    claim,verdict,evidence,where
+    a,tie,1.0 %,nb
+    """
+    table = pd.DataFrame(list(rows), columns=list(COLUMNS))
+    bad = [c for c in COLUMNS if table[c].isna().any()]
+    if bad:
+        raise ValueError(f"rows lack values in the columns {bad}")
+    return table.astype(str)
+
+
+def render_markdown(table):
+    """The table as Markdown, between :data:`START` and :data:`END` (the claims table's
+    form, :func:`usvlos.paper.claims.render_markdown`).
+
+    Examples
+    --------
+    >>> print(render_markdown(rows_table([dict(claim="a", verdict="tie", evidence="x | y",
+    ...                                        where="nb")])))
+    <!-- regimes:start -->
+    | claim | verdict | evidence | where |
+    |---|---|---|---|
+    | a | **tie** | x \\| y | nb |
+    <!-- regimes:end -->
+    """
+    from usvlos.paper import claims as _claims
+    return _claims.render_markdown(table, columns=COLUMNS, start=START, end=END)
+
+
+def replace_block(text, block):
+    """``text`` with its regimes block replaced by ``block`` (appended under
+    :data:`HEADING` if the markers are absent)."""
+    from usvlos.paper import claims as _claims
+    return _claims.replace_block(text, block, start=START, end=END, heading=HEADING)
+
+
+def main(argv=None):
+    """``python -m usvlos.paper.regimes [--readme README.md] [--csv PATH] [--from-csv PATH]``:
+    compute the rows (:func:`compute_all`, about a minute warm) or read them from a CSV, write
+    the CSV, rewrite the README block."""
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.regimes", description=main.__doc__)
+    ap.add_argument("--readme", type=Path, help="README whose regimes block is rewritten")
+    ap.add_argument("--csv", type=Path, help="where to write the rows as CSV")
+    ap.add_argument("--from-csv", type=Path, help="render this CSV instead of computing")
+    args = ap.parse_args(argv)
+    table = (pd.read_csv(args.from_csv, dtype=str, keep_default_na=False) if args.from_csv
+             else rows_table(claim_rows(compute_all())))
+    if args.csv:
+        table.to_csv(args.csv, index=False)
+    if args.readme:
+        args.readme.write_text(replace_block(args.readme.read_text(), render_markdown(table)))
+    if not (args.csv or args.readme):
+        print(render_markdown(table))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -14,11 +14,16 @@ import pandas as pd
 
 __all__ = ["compute", "check_options", "iae", "ise", "itae", "rms", "overshoot", "overshoot_split",
            "settling_time",
-           "total_variation", "METRICS"]
+           "total_variation", "METRICS", "WINDOW_METRICS"]
 
 METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "overshoot",
            "overshoot_approach", "overshoot_exit",
            "settling_time", "effort_tau_r", "tv_n", "time_to_complete")
+#: the metrics taken over the window ``t >= t_start``: NaN for a run whose window is empty
+#: (it ended before ``t_start``), never 0, which a tuning would read as perfect tracking
+#: (overshoot, settling time and the time to complete use the whole run)
+WINDOW_METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "effort_tau_r",
+                  "tv_n")
 
 
 def _valid(t, x):
@@ -258,8 +263,8 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
     t_start : float, optional
         Start of the window of the integral and average metrics, s: within the time span of
         the samples (``t_first <= t_start < t_last`` of the longest run), else ValueError.
-        In a batch, a run that ended before ``t_start`` has an empty window: NaN
-        ``mean_abs_ye``, ``rms_ye`` and ``max_abs_ye``, and integrals of 0.
+        In a batch, a run that ended before ``t_start`` has an empty window: NaN for every
+        metric of :data:`WINDOW_METRICS` (integrals, averages, effort, total variation).
     eps : float
         Settling band, m (> 0).
     end_time : ndarray, optional
@@ -305,4 +310,8 @@ def compute(t, y_e, *, tau_r=None, n_cmd=None, t_start=None, eps=0.5, end_time=N
                    if n_cmd is not None else np.full(n, np.nan))
     out["time_to_complete"] = (np.asarray(end_time, dtype=float) if end_time is not None
                                else np.full(n, np.nan))
+    empty = ~m.any(axis=-1)
+    if empty.any():
+        for name in WINDOW_METRICS:
+            out[name] = np.where(empty, np.nan, out[name])
     return pd.DataFrame(out)

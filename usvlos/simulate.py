@@ -43,6 +43,8 @@ __all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METR
 METRIC_COLUMNS = ("t", "s", "y_e", "kappa", "tau_r", "n1_cmd", "n2_cmd")
 _ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW, _ST_LOG = (
     STATUS.index(c) for c in ("end_step", "fail_step", "rows", "law_step", "log_full"))
+#: the loop's metrics taken over the window t >= t_start (NaN when the window is empty)
+_WINDOW = np.array([LOOP_METRICS.index(m) for m in _metrics.WINDOW_METRICS], dtype=np.int64)
 # the environment of a scenario that names none (frozen, so shared by every call)
 _NO_CURRENT, _NO_DISTURBANCE, _NO_NOISE = Current(), Disturbance(), SensorNoise()
 
@@ -314,6 +316,14 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         LOG = LOG[:, :, :used]               # end its samples are NaN
         for i in np.flatnonzero(status[:, _ST_ROWS] < used):
             LOG[i, :, status[i, _ST_ROWS]:] = np.nan
+    if t_start is not None:
+        # a run that ended before t_start has an empty window: NaN for every windowed
+        # metric (the loop leaves integrals of 0, which a tuning would read as perfect)
+        end = status[:, _ST_END]
+        last = np.where((end >= 0) & bool(scenario.stop_at_end), end, nsteps) * scenario.dt
+        empty = last < float(t_start) - 1e-9
+        if empty.any():
+            metrics[np.ix_(empty, _WINDOW)] = np.nan
     res = Result(scenario=scenario, law=law, columns=cols, log=LOG if log else None,
                  status=status,
                  loop_metrics=metrics, metric_options=(t_start, float(eps)))

@@ -208,7 +208,8 @@ class Objective:
     """``J = RMS(y_e, t >= t_start) + effort_weight * mean |tau_r| (t >= t_start)``.
 
     A run that fails (non-finite state) or does not complete the path within the scenario's
-    duration gets ``J = inf``.
+    duration gets ``J = inf``, and so does a run whose window is empty (it ended before
+    ``t_start``: its metrics are NaN); :func:`tune` reads any NaN cost as ``inf`` too.
 
     Parameters
     ----------
@@ -353,6 +354,7 @@ def tune(scenario, space, budget=256, seed=0, objective=None, rounds=2, shrink=0
         J = np.asarray(objective(res), dtype=float)
         if J.shape != (n,):
             raise ValueError(f"objective returned shape {J.shape}; expected ({n},)")
+        J = np.where(np.isnan(J), np.inf, J)      # NaN (an empty window...) is a failure
         units.append(u)
         Js.append(J)
         rnd.append(np.full(n, k + 1))

@@ -8,7 +8,8 @@ import numbers
 
 import numpy as np
 
-__all__ = ["as_real_array", "check_finite", "check_positive", "check_nonnegative", "check_range", "as_batch"]
+__all__ = ["as_real_array", "check_finite", "check_positive", "check_nonnegative", "check_range", "as_batch",
+           "check_angle"]
 
 
 def _show(value):
@@ -125,6 +126,29 @@ def check_finite(name, value):
     a = as_real_array(name, value)
     if not np.isfinite(a).all():
         raise ValueError(f"{name}={_show(value)} must be finite (no NaN or infinity)")
+    return a
+
+
+def check_angle(name, value, deg_key=None):
+    """Raise ValueError unless ``value`` (radians) is finite and within [-2 pi, 2 pi]: a
+    larger angle is almost surely in degrees; the message suggests the ``_deg`` spelling
+    (``deg_key``, default ``NAME_deg``) and ``np.deg2rad``.
+
+    Examples
+    --------
+    >>> check_angle("direction", 30.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: direction=30.0 rad is outside [-2 pi, 2 pi]; it looks like degrees: give np.deg2rad(30.0) in Python, or direction_deg = 30.0 in a scenario file
+    """
+    a = check_finite(name, value)
+    bad = np.abs(a) > 2.0 * math.pi
+    if np.any(bad):
+        v = float(a[bad].ravel()[0]) if a.ndim else float(a)
+        key = deg_key or f"{name}_deg"
+        raise ValueError(f"{name}={v!r} rad is outside [-2 pi, 2 pi]; it looks like degrees: "
+                         f"give np.deg2rad({v!r}) in Python, or {key} = {v!r} in a scenario "
+                         "file")
     return a
 
 

@@ -19,6 +19,7 @@ from scipy.signal import lfilter
 from usvlos._validate import (
     as_batch,
     as_real_array,
+    check_angle,
     check_finite,
     check_nonnegative,
     check_positive,
@@ -113,7 +114,7 @@ class Current:
 
     def __post_init__(self):
         check_nonnegative("speed", self.speed)
-        check_finite("direction", self.direction)
+        check_angle("direction", self.direction)
         for name in ("speed", "direction"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.ndim > 1:
@@ -121,6 +122,7 @@ class Current:
             object.__setattr__(self, name, float(v) if v.ndim == 0 else v.copy())
         _scalar(check_nonnegative, "speed_std", self.speed_std)
         _scalar(check_nonnegative, "direction_std", self.direction_std)
+        check_angle("direction_std", self.direction_std)
         _scalar(check_positive, "time_constant", self.time_constant)
 
     @classmethod
@@ -135,7 +137,7 @@ class Current:
         """
         t = check_finite("t", t)
         sp = check_nonnegative("speed", speed)
-        di = check_finite("direction", direction)
+        di = check_angle("direction", direction)
         if t.ndim != 1 or t.size < 2 or sp.shape != t.shape or di.shape != t.shape:
             raise ValueError(f"t, speed and direction must be 1-D of one length >= 2, got "
                              f"shapes {t.shape}, {sp.shape}, {di.shape}")

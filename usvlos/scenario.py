@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from usvlos._validate import check_finite, check_positive
+from usvlos._validate import check_angle, check_finite, check_positive
 from usvlos.control import ControllerParams
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
@@ -221,7 +221,8 @@ class Scenario:
         vmax = self.vessel.max_speed
         rmax = self.vessel.max_yaw_rate
         for key, v in self.initial.items():
-            a = check_finite(f"initial[{key!r}]", v)
+            a = (check_angle("initial['psi']", v, "psi_deg") if key == "psi"
+                 else check_finite(f"initial[{key!r}]", v))
             if a.ndim > 1:
                 raise ValueError(f"initial[{key!r}] has shape {a.shape}; give a number or a 1-D "
                                  "array of one value per run")

@@ -31,8 +31,9 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import os
+import re
 import sys
-import tempfile
 from pathlib import Path
 
 import numba
@@ -40,7 +41,13 @@ from numba.core import types as _nbtypes
 from numba.extending import overload
 
 from usvlos import _jit_cache
-from usvlos.guidance.law import GuidanceLaw, heading_outputs, rate_tuple
+from usvlos.guidance.fingerprint import MutableGlobalError, law_fingerprint
+from usvlos.guidance.law import (
+    LawCompileError,
+    check_declaration,
+    heading_outputs,
+    rate_tuple,
+)
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "log_columns", "engine", "resolve",
            "LawCompileError"]
@@ -76,10 +83,6 @@ CARRIED = tuple((v, "f") for v in (
 def log_columns(law_cls):
     """Every column a run of ``law_cls`` can log: :data:`COLUMNS` and the law's states."""
     return COLUMNS + tuple(law_cls.states)
-
-
-class LawCompileError(ValueError):
-    """A guidance law's declared functions could not be compiled into the loop."""
 
 
 @overload(heading_outputs)
@@ -606,24 +609,9 @@ def _module_file(obj):
 
 
 def _check_declaration(cls):
-    if not (isinstance(cls, type) and issubclass(cls, GuidanceLaw)):
-        raise LawCompileError(f"law={cls!r} is not a GuidanceLaw class")
-    for name in ("heading",) + (("rates",) if cls.states else ()):
-        fn = getattr(cls, name, None)
-        if not callable(fn):
-            raise LawCompileError(f"{cls.name}: a law with states {cls.states} must declare "
-                                  f"{name}(p, x, g)" if name == "rates" else
-                                  f"{cls.name}: the law declares no heading(p, x, g)")
-        if not inspect.isfunction(fn):
-            raise LawCompileError(f"{cls.name}.{name} must be a plain function (a "
-                                  f"@staticmethod), not {type(fn).__name__}")
-        n = len(inspect.signature(fn).parameters)
-        if n != 3:
-            raise LawCompileError(f"{cls.name}.{name} takes {n} arguments; it must take "
-                                  "(p, x, g): parameters, states, inputs")
-    for name in cls.states:
-        if not str(name).isidentifier():
-            raise LawCompileError(f"{cls.name}: state name {name!r} is not an identifier")
+    """The declaration checked where it is first used (usvlos.guidance.law.check_declaration:
+    each mistake named in one line, as a LawCompileError)."""
+    check_declaration(cls)
 
 
 _ENGINES = {}
@@ -635,16 +623,23 @@ def engine(law_cls, vessel_cls):
     Returns a module whose ``run_serial`` runs a batch, one run after the other, without the
     GIL (so that threads can share a batch over the cores).
     """
-    key = (law_cls, vessel_cls)
+    _check_declaration(law_cls)
+    # everything the law's compiled code depends on (its code, closure, the globals and the
+    # helpers it reads): a changed global or helper makes a new loop, in this process too
+    try:
+        fp = law_fingerprint(law_cls)
+    except MutableGlobalError as e:
+        raise LawCompileError(str(e)) from None
+    key = (law_cls, vessel_cls, fp)
     mod = _ENGINES.get(key)
     if mod is not None:
         return mod
-    _check_declaration(law_cls)
     files = [_module_file(law_cls), _module_file(vessel_cls)]
     cache = all(f is not None for f in files)
     src = _source(law_cls, vessel_cls, cache)
     h = hashlib.sha256(src.encode())
     h.update(_jit_cache.kernel_hash().encode())
+    h.update(fp.encode())
     for f in files:
         if f is not None:
             h.update(f.read_bytes())
@@ -696,24 +691,27 @@ def _load(name, src, cache, **attrs):
 
 def _write(name, src):
     """Write the generated module into the cache folder once (an unchanged file keeps its
-    time stamp, so numba's on-disk cache of it stays valid)."""
-    for folder in (_jit_cache.generated_folder(), Path(tempfile.gettempdir()) / "usvlos-engines"):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            path = folder / f"{name}.py"
-            if not (path.is_file() and path.read_text() == src):
-                tmp = path.with_suffix(f".tmp{id(src)}")
-                tmp.write_text(src)
-                tmp.replace(path)
-            return path
-        except OSError:
-            continue
-    raise OSError("usvlos: no writable folder for the generated simulation loops")
+    time stamp, so numba's on-disk cache of it stays valid). Only a private folder of the
+    current user is used (:func:`usvlos._jit_cache.generated_folder`); without one the
+    module goes to this process's private temporary folder (compiled, not cached)."""
+    folder = _jit_cache.generated_folder()
+    if folder is None:
+        return _write_temp(name, src)
+    try:
+        path = folder / f"{name}.py"
+        if not (path.is_file() and path.read_text() == src):
+            tmp = path.with_suffix(f".tmp{os.getpid()}")
+            tmp.write_text(src)
+            tmp.replace(path)
+        return path
+    except OSError:
+        return _write_temp(name, src)
 
 
 def _write_temp(name, src):
-    folder = Path(tempfile.mkdtemp(prefix="usvlos-engine-"))
-    path = folder / f"{name}.py"
+    """Write the generated module into this process's private folder (mode 0700, removed
+    when the process exits)."""
+    path = _jit_cache.private_temp_folder() / f"{name}.py"
     path.write_text(src)
     return path
 
@@ -724,11 +722,31 @@ def resolve(reference):
     return getattr(importlib.import_module(mod), attr)
 
 
-def compile_error(law_cls, exc):
-    """A :class:`LawCompileError` that names the law and the reason numba gave."""
-    msg = str(exc).strip().splitlines()
-    reason = next((m for m in msg if m.strip()), type(exc).__name__)
-    return LawCompileError(f"{law_cls.name}: its heading/rates could not be compiled into the "
-                           f"simulation loop ({reason.strip()}); they must be numba-compilable "
-                           "functions of (p, x, g) using math/numpy on floats")
+def _numba_reason(law_cls, exc):
+    """numba's own reason and the user's file and line, from the message of a typing or
+    lowering error (numba's first lines only say which compiler pass failed)."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
+    lines = [m.strip() for m in text.splitlines()]
+    reason = next((m for m in lines if m and not m.startswith(("Failed in ", "During:", "File ",
+                                                               "- ", "No implementation"))),
+                  None) or next((m for m in lines if m), type(exc).__name__)
+    places = re.findall(r"at (\S+\.py) \((\d+)\)", text)
+    own = set()
+    for fname in ("heading", "rates", "limits"):
+        fn = getattr(law_cls, fname, None)
+        try:
+            own.add(str(Path(inspect.getsourcefile(fn)).resolve()))
+        except (TypeError, OSError):
+            pass
+    mine = [(f, n) for f, n in places if str(Path(f).resolve()) in own]
+    other = [(f, n) for f, n in places if "usvlos_engine_" not in f and "usvlos_rk4_" not in f]
+    where = (mine or other or [None])[0]
+    return reason + (f" ({where[0]}, line {where[1]})" if where else "")
 
+
+def compile_error(law_cls, exc):
+    """A :class:`LawCompileError` that names the law and, last, the reason numba gave with
+    the user's file and line (one line)."""
+    return LawCompileError(f"{law_cls.name}: its heading/rates could not be compiled into the "
+                           "simulation loop (they must be numba-compilable functions of (p, x, "
+                           f"g) using math/numpy on floats): {_numba_reason(law_cls, exc)}")

@@ -554,6 +554,32 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("usvlos: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:
+        # raised in the user's code (a law's module or functions): one line, where it was
+        # raised; an exception of usvlos itself keeps its traceback (a bug to report)
+        where = _user_frame(e)
+        if where is None:
+            raise
+        return _report(RuntimeError(f"{type(e).__name__} in {where}: {e}"))
+
+
+def _user_frame(exc):
+    """``file, line N`` of the innermost frame of ``exc``'s traceback when it is outside
+    usvlos, the standard library and the installed packages (the user's code); else None."""
+    import sysconfig
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    if not frames:
+        return None
+    inner = frames[-1]
+    here = str(Path(__file__).resolve().parent)
+    lib = {str(Path(p).resolve()) for k in ("stdlib", "platstdlib", "purelib", "platlib")
+           if (p := sysconfig.get_paths().get(k))}
+    f = str(Path(inner.filename).resolve())
+    if f.startswith(here) or any(f.startswith(d) for d in lib) or inner.filename.startswith("<"):
+        return None
+    return f"{inner.filename}, line {inner.lineno}"
 
 
 if __name__ == "__main__":

@@ -21,6 +21,9 @@ from usvlos.vessels import VesselModel
 
 __all__ = ["Scenario", "INITIAL_KEYS", "ENVELOPE_FACTOR", "SEED_LIMIT"]
 
+#: the most steps a run may have: step numbers are exact integers in a float up to 2**53
+MAX_STEPS = 2 ** 53
+
 #: the entries of ``Scenario.initial``: the vessel state and ``s``, the arc length from
 #: which the projection starts
 INITIAL_KEYS = ("x", "y", "psi", "u", "v", "r", "n1", "n2", "s")
@@ -168,6 +171,10 @@ class Scenario:
             raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
                              f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "
                              "run would have a single guidance update; at least two are needed")
+        if duration / dt > MAX_STEPS:
+            raise ValueError(f"duration={self.duration!r} s at dt={self.dt!r} s is "
+                             f"{duration / dt:.3g} steps, more than the simulator can count "
+                             f"({MAX_STEPS:.3g}, 2**53); shorten the duration")
         # the logging period is a whole number of steps: one check covers dt too
         ratio = duration / log_period
         if not _whole(ratio):

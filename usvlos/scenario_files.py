@@ -269,11 +269,15 @@ def _path(t, where, base):
 def _vessel(t, where):
     t = dict(_table(t, where))
     model = t.pop("model", "otter")
-    if model == "otter":
-        return vessels.Otter(**t)
-    if model == "kinematic":
-        return vessels.Kinematic(**t)
-    raise ValueError(f"{where}: model={model!r} must be 'otter' or 'kinematic'")
+    # the keys a model takes: Otter(payload, any field of Vessel3DOF), Kinematic's fields
+    classes = {"otter": (vessels.Otter, vessels.Vessel3DOF, {"payload"}),
+               "kinematic": (vessels.Kinematic, vessels.Kinematic, set())}
+    if model not in classes:
+        raise ValueError(f"{where}: model={model!r} must be 'otter' or 'kinematic'")
+    make, fields_of, extra = classes[model]
+    allowed = {f.name for f in dataclasses.fields(fields_of) if f.init} | extra
+    _take(t, where, allowed)
+    return make(**t)
 
 
 def _speed(v, where):

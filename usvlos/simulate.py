@@ -20,6 +20,7 @@ import functools
 import math
 import numbers
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -221,6 +222,26 @@ def _initial_capacity(scenario, n_rows_max):
     return min(n_rows_max, rows)
 
 
+#: s per run-step of the compiled loop in one process on the 2-core reference machine
+#: (the figure sweeps screen their size with too)
+RUN_STEP_SECONDS = 0.3e-6
+#: warn before a simulation estimated to take longer than this, s
+LONG_RUN_SECONDS = 600.0
+
+
+def _announce_long(n_runs, nsteps):
+    """Warn before a simulation whose runs x steps are estimated above
+    :data:`LONG_RUN_SECONDS` at :data:`RUN_STEP_SECONDS` (no calibration: a screen)."""
+    seconds = n_runs * (nsteps + 1) * RUN_STEP_SECONDS
+    if seconds > LONG_RUN_SECONDS:
+        warnings.warn(f"a long simulation: {n_runs:,} run(s) x {nsteps + 1:,} steps "
+                      f"({n_runs * (nsteps + 1):.2e} run-steps), estimated "
+                      f"{seconds / 3600:.1f} h at {RUN_STEP_SECONDS * 1e6:.2f} us per run-step "
+                      "(the 2-core reference machine); shorten the duration, or use "
+                      "usvlos.sweep with a store to split it into resumable chunks",
+                      UserWarning, stacklevel=4)
+
+
 def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None, eps=0.5,
               max_log_bytes=None):
     n = scenario.batch_size(law)
@@ -262,6 +283,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     path = scenario.path
     LP = law.matrix(n)
     options = np.array([-np.inf if t_start is None else float(t_start) - 1e-9, float(eps)])
+    _announce_long(n, nsteps)                # after the checks of the request: it will run
     loop = _engine.engine(type(law), type(vessel))
     threads = _threads(n, parallel)
     back, ahead = (float(x) for x in scenario.search_window)
@@ -335,14 +357,62 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             f"{status[i, _ST_LAW] * scenario.dt:.3f} s ({bad_law.size} of {n} runs; parameters "
             f"{dict(zip(law.parameter_names(), law.matrix(n)[i].tolist()))}); the result "
             "computed so far is in .result", res)
+    if log and "t" in cols:                  # the law's other outputs, where they are logged
+        written = np.arange(LOG.shape[2]) < status[:, _ST_ROWS][:, None]
+        t_log = LOG[:, cols.index("t"), :]
+        t_fail = np.where(status[:, _ST_FAIL] >= 0, status[:, _ST_FAIL] * scenario.dt, np.inf)
+        for c, what in (("chi_d", "course"), ("e_v", "regulated error")):
+            if c not in cols:
+                continue
+            # non-finite before the state failed (if it did): the law's doing
+            bad = ~np.isfinite(LOG[:, cols.index(c), :]) & written & (t_log < t_fail[:, None])
+            runs = np.flatnonzero(bad.any(axis=1))
+            if runs.size:
+                i = runs[0]
+                t_bad = t_log[i, int(np.argmax(bad[i]))]
+                raise SimulationError(
+                    f"{law.name} returned a non-finite {c} ({what}) in run {i} at t = "
+                    f"{t_bad:.3f} s ({runs.size} of {n} runs); the result computed so far is "
+                    "in .result", res)
     failed = np.flatnonzero(status[:, _ST_FAIL] >= 0)
     if failed.size:
         i = failed[0]
         t_fail = status[i, _ST_FAIL] * scenario.dt
         raise SimulationError(
             f"run {i} became non-finite at t = {t_fail:.3f} s ({failed.size} of {n} runs "
-            f"failed: {failed[:10].tolist()}); the result computed so far is in .result", res)
+            f"failed: {failed[:10].tolist()}){_failure_cause(res, i, law)}; the result "
+            "computed so far is in .result", res)
     return res
+
+
+#: the logged quantities that are the law's outputs (its states are added per law)
+_LAW_OUTPUTS = ("psi_d", "chi_d", "e_v")
+
+
+def _failure_cause(res, i, law):
+    """What became non-finite first in run ``i`` (from its log: the law's output or its
+    states, or the vessel's state), and a current faster than the vessel, as text."""
+    parts = []
+    if res.log is not None and res.columns:
+        log = res.log[i, :, :int(res.status[i, _ST_ROWS])]     # its rows, not the NaN after
+        bad = ~np.isfinite(log)
+        rows = np.flatnonzero(bad.any(axis=0))
+        if rows.size:
+            first = [c for c, b in zip(res.columns, bad[:, rows[0]]) if b]
+            law_cols = set(_LAW_OUTPUTS) | set(type(law).states)
+            mine = [c for c in first if c in law_cols]
+            if mine:
+                parts.append(f"first non-finite: the law's output {', '.join(mine)}")
+            else:
+                parts.append(f"first non-finite: {', '.join(first)} (the vessel's state)")
+    current = res.scenario.current
+    vmax = getattr(res.scenario.vessel, "max_speed", None)
+    if current is not None and vmax is not None:
+        speed = float(np.max(np.asarray(current.speed, dtype=float)))
+        if speed > vmax:
+            parts.append(f"the current's speed {speed:g} m/s exceeds the vessel's max speed "
+                         f"{vmax:.3g} m/s")
+    return "; " + "; ".join(parts) if parts else ""
 
 
 @dataclass(eq=False)

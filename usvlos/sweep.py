@@ -23,8 +23,10 @@ Store (``store="NAME.csv"``), format 2
     ``NAME.csv.meta.json`` is written ONCE, when the store is created: the format, the
     fingerprint, the columns, ``n_runs``, the chunk size and the canonical description of the
     sweep (every field of the scenario, vessel, path segments, current, controller ... as
-    they are and as the kernel receives them; the law, its fixed parameters with the defaults
-    filled in, every grid value, every seed, ``t_start``, ``eps``, the metric columns and the
+    they are and as the kernel receives them; the law, the fingerprint of its code
+    (:func:`usvlos.guidance.fingerprint.law_fingerprint`, portable form: an edit of its
+    functions or of a global or helper they read makes another sweep), its fixed parameters
+    with the defaults filled in, every grid value, every seed, ``t_start``, ``eps``, the metric columns and the
     usvlos version), written compactly with sorted keys: the fingerprint is the SHA-256 of
     that text. ``NAME.csv.manifest`` is append-only: a header line (format and fingerprint),
     then one line per complete chunk, ``{"index", "offset", "nbytes", "rows", "sha256"}`` of
@@ -107,11 +109,18 @@ from tqdm import tqdm
 from usvlos import _engine
 from usvlos._csv import csv_bytes as _csv_bytes
 from usvlos._engine import STATUS
+from usvlos.guidance.fingerprint import law_fingerprint
 from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
 from usvlos.paths import N_DEFINING
-from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
+from usvlos.simulate import (
+    METRIC_COLUMNS,
+    RUN_STEP_SECONDS,
+    Scenario,
+    SimulationError,
+    simulate,
+)
 
 try:                                     # POSIX record locks; not on Windows
     import fcntl
@@ -138,8 +147,9 @@ _TABLE_BYTES_PER_VALUE = 4 * 8     # bytes per table cell at the peak: measured 
 #                                    their concatenation, the sorted table), plus the CSV text
 #                                    (~17 bytes a cell) when a store is read back
 _TABLE_MEMORY_FRACTION = 0.5  # a sweep's table may take at most this share of the memory
-_RUN_STEP_SECONDS = 0.3e-6    # s per run-step, in this process on the 2-core reference
-#                               machine (measured 0.15-0.32 us, Otter + autopilot + VFALOS)
+_RUN_STEP_SECONDS = RUN_STEP_SECONDS  # s per run-step, in this process on the 2-core
+#                               reference machine (measured 0.15-0.32 us, Otter + autopilot
+#                               + VFALOS; usvlos.simulate screens long runs with it too)
 _LARGE_SWEEP_SECONDS = 600.0  # warn before a sweep estimated to take longer than this
 _CALIBRATION_STEPS = 200_000  # run-steps timed to estimate a large sweep (~0.1 s)
 _SCREEN_MARGIN = 4            # calibrate from a quarter of the threshold (at the cost above)
@@ -648,7 +658,10 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     return {
         "usvlos_version": usvlos.__version__,
         "scenario": sc,
-        "law": {"name": cls.__name__, "key": key, "fixed": fixed},
+        # the code the law runs (its functions, the globals and helpers they read): a store
+        # of a law whose code changed is another sweep
+        "law": {"name": cls.__name__, "key": key, "fixed": fixed,
+                "code": law_fingerprint(cls, portable=True)},
         "grid": [[n, v.tolist()] for n, v in zip(names, values)],
         "seeds": seeds.tolist(),
         "metrics": {"t_start": t_start, "eps": eps, "columns": list(METRICS),

@@ -55,6 +55,7 @@ ValueError: delta=-1.0 must be > 0 (HalfLOS)
 from __future__ import annotations
 
 import collections
+import inspect
 import math
 import numbers
 from dataclasses import MISSING, field, fields, is_dataclass
@@ -65,7 +66,8 @@ import numpy as np
 from usvlos._validate import as_batch
 
 __all__ = ["GuidanceLaw", "LawInputs", "LawState", "param", "register", "LAWS", "make_law",
-           "law_class", "heading_outputs", "rate_tuple"]
+           "law_class", "heading_outputs", "rate_tuple", "check_declaration", "DeclarationError",
+           "LawCompileError"]
 
 
 class LawInputs(NamedTuple):
@@ -139,8 +141,28 @@ def param(default, *, low=None, high=None, low_open=False, high_open=False, doc=
     >>> fields(P)[0].metadata["low"]
     0.0
     """
-    meta = dict(low=low, high=high, low_open=low_open, high_open=high_open, doc=doc, unit=unit,
-                switch=isinstance(default, bool))
+    for name, b in (("low", low), ("high", high)):
+        if b is None:
+            continue
+        if isinstance(b, (bool, np.bool_)) or not isinstance(b, numbers.Real):
+            raise ValueError(f"param({default!r}, {name}={b!r}): a bound is a real number or "
+                             f"None (no bound), not {type(b).__name__}")
+        if not math.isfinite(b):
+            raise ValueError(f"param({default!r}, {name}={b!r}): a bound must be finite; give "
+                             f"{name}=None for no bound")
+    for name, flag in (("low_open", low_open), ("high_open", high_open)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise ValueError(f"param({default!r}, {name}={flag!r}) must be True or False")
+    if low is not None and high is not None and (
+            low > high or (low == high and (low_open or high_open))):
+        raise ValueError(f"param({default!r}, low={low!r}, high={high!r}): the interval is "
+                         "empty; low must be below high")
+    if not isinstance(doc, str) or not isinstance(unit, str):
+        raise ValueError(f"param({default!r}, doc={doc!r}, unit={unit!r}): doc and unit are "
+                         "strings")
+    meta = dict(low=None if low is None else float(low), high=None if high is None
+                else float(high), low_open=bool(low_open), high_open=bool(high_open), doc=doc,
+                unit=unit, switch=isinstance(default, bool))
     return field(default=default, metadata=meta)
 
 
@@ -226,9 +248,20 @@ class GuidanceLaw:
         super().__init_subclass__(**kw)
         cls.name = cls.__dict__.get("name", cls.__name__)
 
+    def __init__(self, *args, **kwargs):
+        # reached only by a subclass that is not a dataclass (a dataclass has its own)
+        check_declaration(type(self))
+
     def __post_init__(self):
-        if not is_dataclass(self):
-            raise TypeError(f"{type(self).__name__} must be a frozen dataclass")
+        cls = type(self)
+        first = "_declaration_checked" not in cls.__dict__
+        if first:                            # the declaration, once per class (static part)
+            cls._declaration_checked = False
+            try:
+                check_declaration(cls, outputs=False)
+            except Exception:
+                del cls._declaration_checked
+                raise
         for f in fields(self):
             meta = f.metadata
             if meta.get("switch") is None:       # a plain field: infer a switch from the default
@@ -241,6 +274,13 @@ class GuidanceLaw:
         if len(set(sizes.values())) > 1:
             raise ValueError(f"{self.name}: array parameters have different lengths {sizes}")
         self.validate()
+        if first:                            # then its functions' outputs, on this law
+            try:
+                _check_outputs(cls, self.name, self)
+            except Exception:
+                del cls._declaration_checked
+                raise
+            cls._declaration_checked = True
 
     def validate(self):
         """Checks that involve several parameters (override; the default checks nothing)."""
@@ -345,6 +385,176 @@ def rate_tuple(r):
     return tuple(float(v) for v in r) if isinstance(r, tuple) else (float(r),)
 
 
+class LawCompileError(ValueError):
+    """A guidance law's declared functions could not be compiled into the loop."""
+
+
+class DeclarationError(LawCompileError):
+    """A law's declaration is malformed (one line names the mistake and the fix)."""
+
+
+#: what a law's functions are called with when its declaration is checked (a boat 1 m to
+#: starboard of a straight path heading north, at 1.5 m/s)
+_PROBE_INPUTS = LawInputs(t=0.0, gamma_p=0.0, y_e=1.0, kappa=0.01, s=1.0, U=1.5, beta_c=0.0,
+                          x=1.0, y=1.0, x_p=1.0, y_p=0.0, dt=0.1)
+
+
+def _reserved_names():
+    """Names a law's state may not take: the log columns and the run index."""
+    from usvlos._engine import COLUMNS, STATUS
+    return set(COLUMNS) | set(STATUS) | {"run", "seed"}
+
+
+def check_declaration(cls, law=None, outputs=True):
+    """Check a law class's declaration; raise :class:`DeclarationError` naming the mistake.
+
+    The static part: a frozen dataclass with ``eq=False`` subclassing :class:`GuidanceLaw`,
+    ``states`` a tuple of distinct identifiers that are not log columns, ``heading`` (and
+    ``rates`` with states; ``limits`` if given) plain functions of the right arity. Then, on
+    ``law`` (default: the class with its defaults, when every parameter has one), the
+    functions evaluated once in Python: ``heading`` gives a number or a triple, ``rates``
+    one number per state, ``limits`` one ``(low, high)`` pair per state with
+    ``low <= high``. ``outputs=False``: the static part only.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True, eq=False)
+    ... class TwoRates(GuidanceLaw):
+    ...     states = ("z",)
+    ...     @staticmethod
+    ...     def heading(p, x, g):
+    ...         return g.gamma_p
+    ...     @staticmethod
+    ...     def rates(p, x, g):
+    ...         return (g.y_e, 2.0 * g.y_e)
+    >>> check_declaration(TwoRates)
+    Traceback (most recent call last):
+    ...
+    usvlos.guidance.law.DeclarationError: TwoRates.rates returned 2 values for its 1 state ('z',); return one rate per state, in the order of states
+    """
+    name = getattr(cls, "__name__", repr(cls))
+    if not (isinstance(cls, type) and issubclass(cls, GuidanceLaw)):
+        raise DeclarationError(f"law={cls!r} is not a GuidanceLaw subclass")
+    name = cls.__dict__.get("name", name)
+    if not is_dataclass(cls):
+        raise DeclarationError(f"{name} is not a dataclass: declare it with "
+                               "@dataclass(frozen=True, eq=False)")
+    dp = cls.__dataclass_params__
+    missing = [w for w, ok in (("frozen=True", dp.frozen), ("eq=False", not dp.eq)) if not ok]
+    if missing:
+        raise DeclarationError(f"{name} is declared @dataclass without {' and '.join(missing)}; "
+                               "a law must be @dataclass(frozen=True, eq=False) (frozen: its "
+                               "validated parameters cannot change; eq=False: the base class "
+                               "compares array parameters)")
+    states = cls.states
+    if isinstance(states, str):
+        raise DeclarationError(f"{name}.states={states!r} is a string; give a tuple of names, "
+                               f"e.g. states = ({states!r},)")
+    if not isinstance(states, (tuple, list)):
+        raise DeclarationError(f"{name}.states={states!r} must be a tuple of state names")
+    for s in states:
+        if not (isinstance(s, str) and s.isidentifier()):
+            raise DeclarationError(f"{name}: state name {s!r} is not an identifier")
+    dup = sorted({s for s in states if list(states).count(s) > 1})
+    if dup:
+        raise DeclarationError(f"{name}: state names {dup} appear twice in states={states!r}")
+    clash = sorted(set(states) & _reserved_names())
+    if clash:
+        raise DeclarationError(f"{name}: state names {clash} are taken by the simulation log's "
+                               "columns; rename them (e.g. z_" + clash[0] + ")")
+    clash = sorted(set(states) & set(cls.parameter_names()))
+    if clash:
+        raise DeclarationError(f"{name}: {clash} are both parameters and states; rename one")
+    need = [("heading", 3)] + ([("rates", 3)] if states else [])
+    if getattr(cls, "limits", None) is not None:
+        need.append(("limits", 1))
+    for fname, arity in need:
+        fn = getattr(cls, fname, None)
+        what = "(p, x, g)" if arity == 3 else "(p)"
+        if fn is None:
+            raise DeclarationError(
+                f"{name}: a law with states {tuple(states)} must declare rates{what}"
+                if fname == "rates" else f"{name}: the law declares no heading{what}")
+        if not inspect.isfunction(fn):
+            raise DeclarationError(f"{name}.{fname} must be a plain function (a "
+                                   f"@staticmethod{what}), not {type(fn).__name__}")
+        n = len(inspect.signature(fn).parameters)
+        if n != arity:
+            raise DeclarationError(f"{name}.{fname} takes {n} arguments; it must take {what}"
+                                   + (": parameters, states, inputs" if arity == 3 else
+                                      ": the parameters"))
+    if not outputs:
+        return
+    if law is None:
+        if any(f.default is MISSING and f.default_factory is MISSING for f in fields(cls)):
+            return
+        law = cls()
+    _check_outputs(cls, name, law)
+
+
+def _check_outputs(cls, name, law):
+    """Evaluate the declared functions once in Python and check what they return (nothing
+    is checked past a function that raises at the probe point)."""
+    try:
+        _probe(cls, name, law)
+    except _Raised:
+        pass
+
+
+def _probe(cls, name, law):
+    p = parameter_record(law, law.matrix(law.batch_size or 1)[0])
+    states = tuple(cls.states)
+    limits = None
+    if states and getattr(cls, "limits", None) is not None:
+        limits = _call(cls.limits, name, "limits", p)
+        ok = isinstance(limits, (tuple, list)) and len(limits) == len(states) and all(
+            isinstance(b, (tuple, list)) and len(b) == 2 for b in limits)
+        if not ok:
+            raise DeclarationError(f"{name}.limits returned {limits!r}; return one (low, high) "
+                                   f"pair per state {states}, e.g. ((-1.0, 1.0),)")
+        for s, (lo, hi) in zip(states, limits):
+            try:
+                lo, hi = float(lo), float(hi)
+            except (TypeError, ValueError):
+                raise DeclarationError(f"{name}.limits: the bounds of {s} ({lo!r}, {hi!r}) "
+                                       "are not numbers") from None
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise DeclarationError(f"{name}.limits: the bounds of {s} ({lo!r}, {hi!r}) "
+                                       "must satisfy low <= high (no NaN)")
+    x = records(cls)[1](*[0.0] * len(states))
+    h = _call(cls.heading, name, "heading", p, x, _PROBE_INPUTS)
+    if isinstance(h, tuple):
+        if len(h) != 3:
+            raise DeclarationError(f"{name}.heading returned a tuple of {len(h)}; return psi_d "
+                                   "or (psi_d, chi_d, e_v)")
+    elif not isinstance(h, numbers.Real):
+        raise DeclarationError(f"{name}.heading returned {type(h).__name__} {h!r}; return a "
+                               "float psi_d or a tuple (psi_d, chi_d, e_v)")
+    if states:
+        r = _call(cls.rates, name, "rates", p, x, _PROBE_INPUTS)
+        n = len(r) if isinstance(r, (tuple, list)) else 1
+        if n != len(states):
+            raise DeclarationError(f"{name}.rates returned {n} values for its {len(states)} "
+                                   f"state{'s' if len(states) > 1 else ''} {states}; return "
+                                   "one rate per state, in the order of states")
+        if isinstance(r, list):
+            raise DeclarationError(f"{name}.rates returned a list; return a float (one state) "
+                                   "or a tuple")
+
+
+class _Raised(Exception):
+    """A declared function raised at the probe point: nothing to check there (the compiled
+    loop, with numpy's error model, may well be fine; LawState will raise when it is used)."""
+
+
+def _call(fn, name, fname, *args):
+    try:
+        return fn(*args)
+    except Exception as e:
+        raise _Raised(f"{name}.{fname}: {type(e).__name__}: {e}") from e
+
+
 class LawState:
     """A guidance law with its internal states, one run (the law as an object, filterpy style).
 
@@ -364,6 +574,7 @@ class LawState:
     def __init__(self, law):
         self.law = law
         cls = type(law)
+        check_declaration(cls, law)
         self._p = parameter_record(law, law.matrix(1)[0])
         self._States = records(cls)[1]
         self._x = [0.0] * len(cls.states)

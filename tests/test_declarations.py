@@ -51,9 +51,6 @@ def law(states=(), rates=None, limits=None, heading=None, deco="law", **fields):
     (lambda: law("beta_hat", rates=lambda p, x, g: g.y_e),
      r"Bad\.states='beta_hat' is a string; give a tuple of names, e\.g\. states = "
      r"\('beta_hat',\)"),
-    (lambda: law(("y_e",), rates=lambda p, x, g: g.y_e),
-     r"state names \['y_e'\] are taken by the simulation log's columns"),
-    (lambda: law(("run",), rates=lambda p, x, g: g.y_e), r"state names \['run'\] are taken"),
     (lambda: law(("z", "z"), rates=lambda p, x, g: (1.0, 1.0)), r"appear twice"),
     (lambda: law(("z",)), r"Bad: a law with states \('z',\) must declare rates\(p, x, g\)"),
     (lambda: law(deco=None), r"Bad is not a dataclass: declare it with "
@@ -70,6 +67,17 @@ def test_each_mistake_is_named_in_one_line(make, match):
     assert issubclass(DeclarationError, LawCompileError) and issubclass(LawCompileError,
                                                                         ValueError)
     assert _engine.LawCompileError is LawCompileError
+
+
+@pytest.mark.parametrize("state", ["y_e", "run", "psi_d"])
+def test_a_state_named_like_a_log_column_is_refused_before_compiling(state):
+    cls = law((state,), rates=lambda p, x, g: g.y_e)
+    with pytest.raises(LawCompileError, match=rf"state names \['{state}'\] are taken by the "
+                                              "simulation log's columns") as e:
+        _engine.engine(cls, type(None))
+    _line(e)
+    with pytest.raises(LawCheckError, match=rf"- declaration: .*\['{state}'\] are taken"):
+        check_law(cls, compile=False)
 
 
 def test_the_engine_and_lawstate_check_the_same_way():

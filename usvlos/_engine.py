@@ -611,7 +611,11 @@ def _module_file(obj):
 def _check_declaration(cls):
     """The declaration checked where it is first used (usvlos.guidance.law.check_declaration:
     each mistake named in one line, as a LawCompileError)."""
-    check_declaration(cls)
+    check_declaration(cls, reserved=RESERVED)
+
+
+#: names a law's state may not take: the log columns, the status columns, the run index
+RESERVED = frozenset(COLUMNS) | frozenset(STATUS) | {"run", "seed"}
 
 
 _ENGINES = {}

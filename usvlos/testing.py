@@ -154,8 +154,10 @@ def check_law(law_cls, *, law=None, compile=True, vessel=None, path=None, durati
     - declaration: Loose.rates returned 2 values for its 1 state ('z',); return one rate per state, in the order of states
     """
     name = getattr(law_cls, "__name__", repr(law_cls))
+    from usvlos._engine import RESERVED
+
     try:
-        check_declaration(law_cls, law)
+        check_declaration(law_cls, law, reserved=RESERVED)
     except DeclarationError as e:
         raise LawCheckError(name, [f"declaration: {e}"]) from None
     failures = _parameter_failures(law_cls)

@@ -399,17 +399,12 @@ _PROBE_INPUTS = LawInputs(t=0.0, gamma_p=0.0, y_e=1.0, kappa=0.01, s=1.0, U=1.5,
                           x=1.0, y=1.0, x_p=1.0, y_p=0.0, dt=0.1)
 
 
-def _reserved_names():
-    """Names a law's state may not take: the log columns and the run index."""
-    from usvlos._engine import COLUMNS, STATUS
-    return set(COLUMNS) | set(STATUS) | {"run", "seed"}
-
-
-def check_declaration(cls, law=None, outputs=True):
+def check_declaration(cls, law=None, outputs=True, reserved=()):
     """Check a law class's declaration; raise :class:`DeclarationError` naming the mistake.
 
     The static part: a frozen dataclass with ``eq=False`` subclassing :class:`GuidanceLaw`,
-    ``states`` a tuple of distinct identifiers that are not log columns, ``heading`` (and
+    ``states`` a tuple of distinct identifiers not in ``reserved`` (the simulator passes its
+    log columns), ``heading`` (and
     ``rates`` with states; ``limits`` if given) plain functions of the right arity. Then, on
     ``law`` (default: the class with its defaults, when every parameter has one), the
     functions evaluated once in Python: ``heading`` gives a number or a triple, ``rates``
@@ -459,7 +454,7 @@ def check_declaration(cls, law=None, outputs=True):
     dup = sorted({s for s in states if list(states).count(s) > 1})
     if dup:
         raise DeclarationError(f"{name}: state names {dup} appear twice in states={states!r}")
-    clash = sorted(set(states) & _reserved_names())
+    clash = sorted(set(states) & set(reserved))
     if clash:
         raise DeclarationError(f"{name}: state names {clash} are taken by the simulation log's "
                                "columns; rename them (e.g. z_" + clash[0] + ")")

@@ -280,9 +280,22 @@ def law_fingerprint(law_cls, portable=False):
 
     Examples
     --------
-    >>> from usvlos.guidance import VFALOS
-    >>> law_fingerprint(VFALOS)[:0]
-    ''
+    A closure value is part of the compiled code (numba freezes it), so two classes made by
+    one factory differ:
+
+    >>> from dataclasses import dataclass
+    >>> from usvlos.guidance import GuidanceLaw
+    >>> def make(k):
+    ...     @dataclass(frozen=True, eq=False)
+    ...     class Proportional(GuidanceLaw):
+    ...         @staticmethod
+    ...         def heading(p, x, g):
+    ...             return g.gamma_p - k * g.y_e
+    ...     return Proportional
+    >>> law_fingerprint(make(1.0)) == law_fingerprint(make(2.0))
+    False
+    >>> law_fingerprint(make(1.0)) == law_fingerprint(make(1.0))
+    True
     """
     name = getattr(law_cls, "name", getattr(law_cls, "__name__", repr(law_cls)))
     hs = _Hasher(name, portable)

@@ -1140,7 +1140,7 @@ def _fsync_dir(path):
 # The sweep
 
 def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor=None,
-          progress=True, chunk_size=None, t_start=None, eps=0.5, fixed=None):
+          progress=True, chunk_size=None, t_start=None, eps=0.5, fixed=None, timeout=None):
     """Run a law's parameter grid times seeds on a scenario; one row of metrics per run.
 
     Parameters
@@ -1172,7 +1172,13 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         a time, or each chunk's runs shared over the cores when there are fewer than two
         chunks per core); written in chunk order.
         Otherwise the chunks are submitted to it (``ProcessPoolExecutor``, a dask client's
-        ``get_executor()``, ...) and written as they complete.
+        ``get_executor()``, ...) and written as they complete. A chunk that fails there (a
+        worker that died: ``BrokenProcessPool``, a lost dask worker) stops the sweep with a
+        :class:`SweepError` naming the chunk; the store keeps every chunk written before.
+    timeout : float, optional
+        With an executor: seconds to wait for the next chunk to complete before the sweep
+        stops with a :class:`SweepError` (a cluster whose workers died without a word, a
+        dask worker without a nanny); None: wait as long as it takes.
     progress : bool
         Show a progress bar (runs/s, time left) on stderr.
     chunk_size : int, optional
@@ -1255,6 +1261,10 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                                    or not isinstance(chunk_size, numbers.Integral)
                                    or chunk_size < 1):
         raise ValueError(f"chunk_size={chunk_size!r} must be None or an integer >= 1 (runs)")
+    if timeout is not None and (isinstance(timeout, (bool, np.bool_))
+                                or not isinstance(timeout, numbers.Real)
+                                or not math.isfinite(timeout) or timeout <= 0):
+        raise ValueError(f"timeout={timeout!r} must be None or a finite number of seconds > 0")
     if store is not None:
         _check_store_path(store)
     columns = ("run",) + names + ("seed",) + tuple(METRICS)
@@ -1323,11 +1333,35 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
             threads = _chunk_threads(len(todo))     # without an executor
             if executor is not None:
                 futures = {}
+                n_written = [len(done)]
+
+                def stopped(why):
+                    return SweepError(
+                        f"{why}; the sweep stopped with {n_written[0]} of {n_chunks} chunks "
+                        "in the store" + (f" {st.name!r} (run it again to resume)"
+                                          if store is not None else ""))
                 try:
                     for i in todo:
                         futures[executor.submit(_run_chunk, *job(i, False))] = i
-                    for fut in cf.as_completed(futures):
-                        finish(futures[fut], fut.result())
+                    pending = set(futures)
+                    while pending:
+                        complete, pending = cf.wait(pending, timeout=timeout,
+                                                    return_when=cf.FIRST_COMPLETED)
+                        if not complete:
+                            raise stopped(f"no chunk completed in timeout={timeout!r} s; the "
+                                          "executor's workers may have died or be stuck")
+                        for fut in sorted(complete, key=futures.get):
+                            i = futures[fut]
+                            try:
+                                metrics = fut.result()
+                            except (SweepError, ValueError):
+                                raise
+                            except Exception as e:       # the executor's failure
+                                raise stopped(f"chunk {i} failed on the executor "
+                                              f"({type(e).__name__}: {e}); a worker may have "
+                                              "died") from e
+                            finish(i, metrics)
+                            n_written[0] += 1
                 finally:
                     for fut in futures:
                         fut.cancel()

@@ -190,3 +190,12 @@ def test_a_compile_error_ends_with_numbas_reason_and_the_users_file_and_line():
     assert text.endswith(f"Unknown attribute 'y_ee' of type LawInputs(float64 x 12) "
                          f"({__file__}, line {line})"), text
     assert "Failed in nopython mode" not in text
+
+
+def test_a_law_with_too_many_parameters_is_refused_before_a_long_compile():
+    from usvlos.guidance.law import MAX_PARAMETERS
+    many = {f"k{i}": param(1.0) for i in range(MAX_PARAMETERS + 1)}
+    with pytest.raises(DeclarationError, match=rf"Bad has {MAX_PARAMETERS + 1} parameters, more "
+                                               rf"than {MAX_PARAMETERS}: the compiled loop"):
+        law(**many)()
+    assert len(law(**dict(list(many.items())[:MAX_PARAMETERS]))().parameter_names()) == 512

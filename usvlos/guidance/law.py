@@ -385,6 +385,10 @@ def rate_tuple(r):
     return tuple(float(v) for v in r) if isinstance(r, tuple) else (float(r),)
 
 
+#: the most parameters a law may declare (see :func:`check_declaration`)
+MAX_PARAMETERS = 512
+
+
 class LawCompileError(ValueError):
     """A guidance law's declared functions could not be compiled into the loop."""
 
@@ -442,6 +446,13 @@ def check_declaration(cls, law=None, outputs=True, reserved=()):
                                "a law must be @dataclass(frozen=True, eq=False) (frozen: its "
                                "validated parameters cannot change; eq=False: the base class "
                                "compares array parameters)")
+    n_params = len(fields(cls))
+    if n_params > MAX_PARAMETERS:
+        raise DeclarationError(f"{name} has {n_params} parameters, more than {MAX_PARAMETERS}: "
+                               "the compiled loop builds a named tuple of them, whose compile "
+                               "time grows steeply with its length (measured on 2 cores: 11 "
+                               "parameters 19 s, 201 parameters 29 s, 2001 over 600 s); pass "
+                               "a table as fewer parameters or split the law")
     states = cls.states
     if isinstance(states, str):
         raise DeclarationError(f"{name}.states={states!r} is a string; give a tuple of names, "

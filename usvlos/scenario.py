@@ -13,13 +13,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from usvlos._validate import check_finite, check_positive
+from usvlos._validate import check_angle, check_finite, check_positive
 from usvlos.control import ControllerParams
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
 from usvlos.vessels import VesselModel
 
 __all__ = ["Scenario", "INITIAL_KEYS", "ENVELOPE_FACTOR", "SEED_LIMIT"]
+
+#: the most steps a run may have: step numbers are exact integers in a float up to 2**53
+MAX_STEPS = 2 ** 53
 
 #: the entries of ``Scenario.initial``: the vessel state and ``s``, the arc length from
 #: which the projection starts
@@ -168,6 +171,10 @@ class Scenario:
             raise ValueError(f"duration={self.duration!r} s is shorter than one guidance period "
                              f"({period:.6g} s at guidance_rate={self.guidance_rate!r} Hz): the "
                              "run would have a single guidance update; at least two are needed")
+        if duration / dt > MAX_STEPS:
+            raise ValueError(f"duration={self.duration!r} s at dt={self.dt!r} s is "
+                             f"{duration / dt:.3g} steps, more than the simulator can count "
+                             f"({MAX_STEPS:.3g}, 2**53); shorten the duration")
         # the logging period is a whole number of steps: one check covers dt too
         ratio = duration / log_period
         if not _whole(ratio):
@@ -221,7 +228,8 @@ class Scenario:
         vmax = self.vessel.max_speed
         rmax = self.vessel.max_yaw_rate
         for key, v in self.initial.items():
-            a = check_finite(f"initial[{key!r}]", v)
+            a = (check_angle("initial['psi']", v, "psi_deg") if key == "psi"
+                 else check_finite(f"initial[{key!r}]", v))
             if a.ndim > 1:
                 raise ValueError(f"initial[{key!r}] has shape {a.shape}; give a number or a 1-D "
                                  "array of one value per run")

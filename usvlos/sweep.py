@@ -23,8 +23,10 @@ Store (``store="NAME.csv"``), format 2
     ``NAME.csv.meta.json`` is written ONCE, when the store is created: the format, the
     fingerprint, the columns, ``n_runs``, the chunk size and the canonical description of the
     sweep (every field of the scenario, vessel, path segments, current, controller ... as
-    they are and as the kernel receives them; the law, its fixed parameters with the defaults
-    filled in, every grid value, every seed, ``t_start``, ``eps``, the metric columns and the
+    they are and as the kernel receives them; the law, the fingerprint of its code
+    (:func:`usvlos.guidance.fingerprint.law_fingerprint`, portable form: an edit of its
+    functions or of a global or helper they read makes another sweep), its fixed parameters
+    with the defaults filled in, every grid value, every seed, ``t_start``, ``eps``, the metric columns and the
     usvlos version), written compactly with sorted keys: the fingerprint is the SHA-256 of
     that text. ``NAME.csv.manifest`` is append-only: a header line (format and fingerprint),
     then one line per complete chunk, ``{"index", "offset", "nbytes", "rows", "sha256"}`` of
@@ -107,11 +109,18 @@ from tqdm import tqdm
 from usvlos import _engine
 from usvlos._csv import csv_bytes as _csv_bytes
 from usvlos._engine import STATUS
+from usvlos.guidance.fingerprint import law_fingerprint
 from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
 from usvlos.paths import N_DEFINING
-from usvlos.simulate import METRIC_COLUMNS, Scenario, SimulationError, simulate
+from usvlos.simulate import (
+    METRIC_COLUMNS,
+    RUN_STEP_SECONDS,
+    Scenario,
+    SimulationError,
+    simulate,
+)
 
 try:                                     # POSIX record locks; not on Windows
     import fcntl
@@ -138,8 +147,9 @@ _TABLE_BYTES_PER_VALUE = 4 * 8     # bytes per table cell at the peak: measured 
 #                                    their concatenation, the sorted table), plus the CSV text
 #                                    (~17 bytes a cell) when a store is read back
 _TABLE_MEMORY_FRACTION = 0.5  # a sweep's table may take at most this share of the memory
-_RUN_STEP_SECONDS = 0.3e-6    # s per run-step, in this process on the 2-core reference
-#                               machine (measured 0.15-0.32 us, Otter + autopilot + VFALOS)
+_RUN_STEP_SECONDS = RUN_STEP_SECONDS  # s per run-step, in this process on the 2-core
+#                               reference machine (measured 0.15-0.32 us, Otter + autopilot
+#                               + VFALOS; usvlos.simulate screens long runs with it too)
 _LARGE_SWEEP_SECONDS = 600.0  # warn before a sweep estimated to take longer than this
 _CALIBRATION_STEPS = 200_000  # run-steps timed to estimate a large sweep (~0.1 s)
 _SCREEN_MARGIN = 4            # calibrate from a quarter of the threshold (at the cost above)
@@ -648,7 +658,10 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     return {
         "usvlos_version": usvlos.__version__,
         "scenario": sc,
-        "law": {"name": cls.__name__, "key": key, "fixed": fixed},
+        # the code the law runs (its functions, the globals and helpers they read): a store
+        # of a law whose code changed is another sweep
+        "law": {"name": cls.__name__, "key": key, "fixed": fixed,
+                "code": law_fingerprint(cls, portable=True)},
         "grid": [[n, v.tolist()] for n, v in zip(names, values)],
         "seeds": seeds.tolist(),
         "metrics": {"t_start": t_start, "eps": eps, "columns": list(METRICS),
@@ -1127,7 +1140,7 @@ def _fsync_dir(path):
 # The sweep
 
 def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor=None,
-          progress=True, chunk_size=None, t_start=None, eps=0.5, fixed=None):
+          progress=True, chunk_size=None, t_start=None, eps=0.5, fixed=None, timeout=None):
     """Run a law's parameter grid times seeds on a scenario; one row of metrics per run.
 
     Parameters
@@ -1159,7 +1172,13 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         a time, or each chunk's runs shared over the cores when there are fewer than two
         chunks per core); written in chunk order.
         Otherwise the chunks are submitted to it (``ProcessPoolExecutor``, a dask client's
-        ``get_executor()``, ...) and written as they complete.
+        ``get_executor()``, ...) and written as they complete. A chunk that fails there (a
+        worker that died: ``BrokenProcessPool``, a lost dask worker) stops the sweep with a
+        :class:`SweepError` naming the chunk; the store keeps every chunk written before.
+    timeout : float, optional
+        With an executor: seconds to wait for the next chunk to complete before the sweep
+        stops with a :class:`SweepError` (a cluster whose workers died without a word, a
+        dask worker without a nanny); None: wait as long as it takes.
     progress : bool
         Show a progress bar (runs/s, time left) on stderr.
     chunk_size : int, optional
@@ -1242,6 +1261,10 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
                                    or not isinstance(chunk_size, numbers.Integral)
                                    or chunk_size < 1):
         raise ValueError(f"chunk_size={chunk_size!r} must be None or an integer >= 1 (runs)")
+    if timeout is not None and (isinstance(timeout, (bool, np.bool_))
+                                or not isinstance(timeout, numbers.Real)
+                                or not math.isfinite(timeout) or timeout <= 0):
+        raise ValueError(f"timeout={timeout!r} must be None or a finite number of seconds > 0")
     if store is not None:
         _check_store_path(store)
     columns = ("run",) + names + ("seed",) + tuple(METRICS)
@@ -1310,11 +1333,35 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
             threads = _chunk_threads(len(todo))     # without an executor
             if executor is not None:
                 futures = {}
+                n_written = [len(done)]
+
+                def stopped(why):
+                    return SweepError(
+                        f"{why}; the sweep stopped with {n_written[0]} of {n_chunks} chunks "
+                        "in the store" + (f" {st.name!r} (run it again to resume)"
+                                          if store is not None else ""))
                 try:
                     for i in todo:
                         futures[executor.submit(_run_chunk, *job(i, False))] = i
-                    for fut in cf.as_completed(futures):
-                        finish(futures[fut], fut.result())
+                    pending = set(futures)
+                    while pending:
+                        complete, pending = cf.wait(pending, timeout=timeout,
+                                                    return_when=cf.FIRST_COMPLETED)
+                        if not complete:
+                            raise stopped(f"no chunk completed in timeout={timeout!r} s; the "
+                                          "executor's workers may have died or be stuck")
+                        for fut in sorted(complete, key=futures.get):
+                            i = futures[fut]
+                            try:
+                                metrics = fut.result()
+                            except (SweepError, ValueError):
+                                raise
+                            except Exception as e:       # the executor's failure
+                                raise stopped(f"chunk {i} failed on the executor "
+                                              f"({type(e).__name__}: {e}); a worker may have "
+                                              "died") from e
+                            finish(i, metrics)
+                            n_written[0] += 1
                 finally:
                     for fut in futures:
                         fut.cancel()

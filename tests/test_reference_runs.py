@@ -1,0 +1,64 @@
+"""The engine computes the numbers it computed when the reference runs were stored.
+
+``tests/fixtures/reference_runs.npz`` holds, for every built-in law and a user's law, on the
+Otter and the kinematic model, on a line and on a path with arcs, with a varying current, a
+disturbance force and sensor noise, a logged run and a batch of three (metrics only), made
+by ``tests/fixtures/make_reference_runs.py`` with the engine of 2026-12-18 (one module
+generated per law and vessel). A change of the engine that changes the numbers beyond
+rounding fails here.
+"""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+def _cases():
+    name = "usvlos_reference_runs"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, FIXTURES / "reference_runs.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+CASES = _cases().CASES
+
+
+@pytest.fixture(scope="module")
+def stored():
+    with np.load(FIXTURES / "reference_runs.npz") as f:
+        return dict(f)
+
+
+def test_the_reference_covers_every_builtin_law_both_models_and_both_paths(stored):
+    import usvlos as ul
+
+    laws = {c[0] for c in CASES}
+    assert {cls.__name__.lower() for cls in ul.guidance.BUILTIN_LAWS} | {"user"} == laws
+    assert {c[1] for c in CASES} == {"otter", "kinematic", "kinematic_lag"}
+    assert {c[2] for c in CASES} == {"line", "arcs"}
+    assert all(f"{law}__{v}__{p}__log" in stored for law, v, p in CASES)
+    # a few hundred steps each, and the runs went somewhere (not an empty log)
+    for law, v, p in CASES:
+        log = stored[f"{law}__{v}__{p}__log"]
+        assert 50 <= log.shape[2] <= 101
+        assert np.isfinite(log).all()
+
+
+@pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
+def test_the_engine_computes_the_stored_numbers(case, stored):
+    key = "__".join(case)
+    now = _cases().run_case(*case)
+    assert now["columns"].tolist() == stored[f"{key}__columns"].tolist()
+    for what in ("status", "batch_status"):
+        np.testing.assert_array_equal(now[what], stored[f"{key}__{what}"], err_msg=what)
+    for what in ("log", "metrics", "batch_metrics"):
+        np.testing.assert_allclose(now[what], stored[f"{key}__{what}"], rtol=1e-12, atol=1e-12,
+                                   equal_nan=True, err_msg=f"{key}: {what}")

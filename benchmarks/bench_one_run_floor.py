@@ -37,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_simulate import KW, PATH, STEPS  # noqa: E402
 
 _engine = importlib.import_module("usvlos._engine")
+_loop = importlib.import_module("usvlos._loop")
 V = importlib.import_module("usvlos.vessels")
 TARGET = 0.25        # us/step, one run logged to a DataFrame (issue 10)
 
@@ -61,14 +62,9 @@ def engine_without_crossflow(crossflow=_no_crossflow, tag="no_crossflow"):
     f3dof = _rebuilt(V._f3dof, _crossflow=crossflow)
     derivatives = _rebuilt(V.Vessel3DOF.derivatives, _f3dof=f3dof)
     vessel = types.SimpleNamespace(derivatives=derivatives, after_step=None)
-    src = (_engine._RK4_HEADER.format(vessel="no cross-flow", cache=False,
-                                      constants="\n".join(_engine._workspace_constants()))
-           + _engine._RK4_TEMPLATE)
-    rk4 = _engine._load(f"bench_floor_rk4_{tag}", src, False, _VESSEL=vessel)
     law, cls = ul.guidance.VFALOS, V.Vessel3DOF
-    return _engine._load(f"bench_floor_loop_{tag}", _engine._source(law, cls, False), False,
-                         _LAW=law, _VESSEL=cls, _ACTUATE=_engine.resolve(cls.actuation),
-                         _RK4=rk4._rk4_block)
+    loop = _loop.bind(vessel, _engine.resolve(cls.actuation), f"bench_floor_{tag}", cache=False)
+    return _engine.Engine(law, cls, loop=loop)
 
 
 def per_step(fn, repeat):

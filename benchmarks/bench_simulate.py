@@ -201,12 +201,12 @@ def one_run_parts(otter, law, repeat):
     loop (the run's guidance turns: projection, law, autopilot, log row, metrics)."""
     short = dict(KW, duration=0.1)
     set_up = best_of(lambda: ul.simulate(otter, PATH, law, **short).df, repeat)[0]
-    rk4 = importlib.import_module("usvlos._engine")._rk4(type(otter))
+    rk4 = importlib.import_module("usvlos._loop")
+    step = importlib.import_module("usvlos._engine").vessel_loop(type(otter))._rk4_block
     Z = np.zeros(rk4.N_ROWS * rk4.PITCH)
     Z[3 * rk4.PITCH] = 1.5                                  # u: under way
     Z[rk4.R_n1c * rk4.PITCH] = Z[6 * rk4.PITCH] = 80.0     # shaft speeds and commands
     Z[rk4.R_n2c * rk4.PITCH] = Z[7 * rk4.PITCH] = 75.0
-    step = rk4._rk4_block
     vp = tuple(float(v) for v in otter.params())
 
     @numba.njit

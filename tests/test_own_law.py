@@ -3,6 +3,7 @@ compiled loop agrees with the law's own functions evaluated in Python, errors na
 and the on-disk cache serves a law declared in a module."""
 
 import importlib
+import inspect
 import math
 import subprocess
 import sys
@@ -218,7 +219,7 @@ def test_on_disk_cache_serves_a_law_declared_in_a_module(tmp_path):
         res = ul.simulate(ul.vessels.Kinematic(), ul.paths.Line((0, 0), (100, 0)), SoftLOS(),
                           duration=20.0, initial=dict(y=3.0))
         loop = ul._engine.engine(SoftLOS, ul.vessels.Kinematic)
-        hits = sum(loop.run_serial.stats.cache_hits.values())
+        hits = loop.cache_hits()
         print(f"{{res['y_e'][0, -1]:.12f}} {{hits}} {{time.perf_counter() - t:.3f}}")
     ''')
     env_run = [sys.executable, "-c", script]
@@ -230,20 +231,29 @@ def test_on_disk_cache_serves_a_law_declared_in_a_module(tmp_path):
 
 
 def test_engine_module_layout_is_derived_from_the_declarations():
-    loop = _engine.engine(ul.guidance.VFALOS, ul.vessels.Vessel3DOF)
+    from usvlos import _loop
+
     cols = _engine.log_columns(ul.guidance.VFALOS)
-    assert loop.N_VALUES == len(cols)
+    assert cols == _loop.COLUMNS + ("beta_hat",)
     for j, c in enumerate(_engine.COLUMNS):
-        assert getattr(loop, f"C_{c}") == j
-    assert [loop.ST_END, loop.ST_FAIL, loop.ST_ROWS, loop.ST_LAW] == list(range(4))
-    assert cols[-1] == "beta_hat"
+        assert getattr(_loop, f"C_{c}") == j
+    assert [_loop.ST_END, _loop.ST_FAIL, _loop.ST_ROWS, _loop.ST_LAW] == list(range(4))
     # every logged value is written once, by name (the vessel state through C_x + j)
-    src = _engine._TEMPLATE
+    src = inspect.getsource(_loop._run_block)
     state = ("x", "y", "psi", "u", "v", "r", "n1", "n2")
     assert _engine.COLUMNS[1:9] == state
     for c in _engine.COLUMNS:
         if c not in state:
             assert src.count(f"vals[C_{c}] = ") == 1, c
+    # the carried variables are loaded and kept in the order of CARRIED
+    names = [v for v, _ in _loop.CARRIED]
+    store = inspect.signature(_loop._store).parameters
+    assert list(store)[2:] == names
+    load = inspect.getsource(_loop._load)
+    assert load.count("W[o") == len(names)
+    assert [v for v, kind in _loop.CARRIED if kind == "i"] == ["row", "i_prev", "m_nwin",
+                                                               "m_phase"]
+    assert src.count(") = _load(W, b)") == 1 and src.count("_store(W, b, ") == 2
     importlib.import_module("usvlos.simulate")
 
 

@@ -26,13 +26,21 @@ from usvlos import control, environment, guidance, maneuvers, metrics, missions,
 from usvlos.environment import Current, Disturbance, SensorNoise  # noqa: E402
 from usvlos.paths import ssa
 from usvlos.scenario_files import list_scenarios, load_scenario
-from usvlos.simulate import COLUMNS, Result, Scenario, SimulationError, simulate
+from usvlos.simulate import (
+    COLUMNS,
+    Result,
+    Scenario,
+    SimulationError,
+    SimulationInterrupted,
+    simulate,
+)
 from usvlos.sweep import SweepError, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "sweep", "SweepError",
+    "simulate", "Scenario", "Result", "SimulationError", "SimulationInterrupted", "COLUMNS",
+    "sweep", "SweepError",
     "load_scenario", "list_scenarios",
     "Current", "Disturbance", "SensorNoise", "ssa",
     "paths", "guidance", "control", "vessels", "environment", "metrics", "maneuvers", "missions",

@@ -12,11 +12,17 @@ Examples (shell)::
     usvlos sweep uturn --law vfalos --grid k=0.1:1.0:10 --grid r_min=0.5,1,2 --out sweep.csv
     usvlos animate uturn --laws tlos,vfalos --out uturn.gif
     usvlos figures --out figures/
+    usvlos cache info
+    usvlos cache clear
+
+The first run of a law or vessel compiles it (once; it is then cached on disk): the command
+says so on stderr, unless ``--quiet``.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import re
 import sys
@@ -474,12 +480,14 @@ def _parser():
                    help="law parameter (repeatable; NAME_deg in degrees, angles only)")
     s.add_argument("--out", help="CSV file of the run's log")
     s.add_argument("--plot", help="figure file (.png, .pdf or .svg)")
+    s.add_argument("--quiet", action="store_true", help="no word while compiling")
     s.set_defaults(func=_cmd_simulate)
 
     s = sub.add_parser("compare", help="run several laws: metrics table + figure")
     scenario_args(s, mission=True)
     s.add_argument("--laws", default="tlos,vfilos,vfalos", help="comma-separated laws")
     s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--quiet", action="store_true", help="no word while compiling")
     s.set_defaults(func=_cmd_compare)
 
     s = sub.add_parser("sweep", help="parameter grid x seeds, resumable store")
@@ -489,7 +497,8 @@ def _parser():
     s.add_argument("--set", action="append", metavar="NAME=VALUE", help="fixed law parameter")
     s.add_argument("--seeds", help="A:B (range, B excluded) or a,b,c; integers in [0, 2**63)")
     s.add_argument("--out", required=True, help="store: .csv file (resumes if it exists)")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--quiet", action="store_true",
+                   help="no progress bar and no word while compiling")
     s.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("animate", help="GIF (and MP4 where ffmpeg exists) of a comparison")
@@ -499,13 +508,47 @@ def _parser():
     s.add_argument("--fps", type=_int_arg, default=10, help="frames per second, 1 to 60")
     s.add_argument("--speedup", type=_finite_arg, default=10.0,
                    help="simulated s per real s (at most 3000 frames)")
+    s.add_argument("--quiet", action="store_true", help="no word while compiling")
     s.set_defaults(func=_cmd_animate)
 
     s = sub.add_parser("figures", help="regenerate the paper figures")
     s.add_argument("names", nargs="*", help="figure names (default: all)")
     s.add_argument("--out", default="figures")
+    s.add_argument("--quiet", action="store_true", help="no word while compiling")
     s.set_defaults(func=_cmd_figures)
+
+    s = sub.add_parser("cache", help="show or remove the compile cache's folders")
+    s.add_argument("action", choices=("info", "clear"),
+                   help="info: the folders and their sizes; clear: remove them all")
+    s.set_defaults(func=_cmd_cache)
     return p
+
+
+def _cmd_cache(args):
+    from usvlos import _cache_admin
+    if args.action == "clear":
+        gone = _cache_admin.clear()
+        for p in gone:
+            print(f"removed {p}")
+        if not gone:
+            print("no cache folder to remove")
+        return 0
+    current, stale = _cache_admin.folders()
+    here = _cache_admin.size(current) if current.is_dir() else 0
+    print(f"in use: {current} ({here / 1e6:.1f} MB{'' if current.is_dir() else ', not made yet'})")
+    for p in stale:
+        print(f"stale:  {p} ({_cache_admin.size(p) / 1e6:.1f} MB; removed at the next compile "
+              "or by 'usvlos cache clear')")
+    if not stale:
+        print("no stale folders")
+    return 0
+
+
+class _StderrNotes(logging.Handler):
+    """Prints the engine's notes (what is being compiled) on stderr, flushed at once."""
+
+    def emit(self, record):
+        print(f"usvlos: {record.getMessage()}", file=sys.stderr, flush=True)
 
 
 #: options whose value may start with "-" (a negative number or list): "--seeds -1,2"
@@ -544,6 +587,12 @@ def main(argv=None):
     except CLIError as e:
         return _report(e)
     from usvlos.simulate import SimulationError
+    notes = logging.getLogger("usvlos.engine")
+    handler, level = None, notes.level
+    if not getattr(args, "quiet", False) and args.func is not _cmd_cache:
+        handler = _StderrNotes(logging.INFO)
+        notes.addHandler(handler)
+        notes.setLevel(logging.INFO)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, KeyError, OSError, SimulationError) as e:
@@ -554,6 +603,10 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("usvlos: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if handler is not None:
+            notes.removeHandler(handler)
+            notes.setLevel(level)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,9 @@ rows)``, turned into a DataFrame once, on demand) unless ``log=False``.
 
 A run stops when it reaches the end of an open path (``stop_at_end``), or when its state
 becomes non-finite; the latter raises :class:`SimulationError` naming the run and the time,
-with the result computed so far attached.
+with the result computed so far attached. Ctrl-C stops a call within a fraction of a second
+(the loop looks at a stop flag every few dozen steps): it raises :class:`SimulationInterrupted`
+(a ``KeyboardInterrupt``) with the result computed so far attached.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import math
 import numbers
 import os
 from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import wait as _wait_all
 from dataclasses import dataclass, field
 
 import numba
@@ -37,7 +40,8 @@ from usvlos.guidance.speed import SPEED_CONSTANT, SpeedLaw
 from usvlos.scenario import INITIAL_KEYS as _INITIAL_KEYS
 from usvlos.scenario import Scenario
 
-__all__ = ["simulate", "Scenario", "Result", "SimulationError", "COLUMNS", "METRIC_COLUMNS"]
+__all__ = ["simulate", "Scenario", "Result", "SimulationError", "SimulationInterrupted",
+           "COLUMNS", "METRIC_COLUMNS"]
 
 #: the columns the metrics need (what a sweep logs)
 METRIC_COLUMNS = ("t", "s", "y_e", "kappa", "tau_r", "n1_cmd", "n2_cmd")
@@ -49,6 +53,15 @@ _NO_CURRENT, _NO_DISTURBANCE, _NO_NOISE = Current(), Disturbance(), SensorNoise(
 
 class SimulationError(RuntimeError):
     """A run's state became non-finite. ``.result`` holds everything computed so far."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """The user stopped a simulation (Ctrl-C). ``.result`` holds what was computed: each run
+    up to where it was stopped (the runs not begun have no rows)."""
 
     def __init__(self, message, result):
         super().__init__(message)
@@ -265,6 +278,7 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     back, ahead = (float(x) for x in scenario.search_window)
     status = np.zeros((n, len(STATUS)), dtype=np.int64)
     metrics = np.full((n, len(LOOP_METRICS)), np.nan)
+    stop = np.zeros(2, dtype=np.int64)       # [asked, done]: Ctrl-C asks the loop to stop
 
     def run_chunk(idx, capacity):
         m = idx.size
@@ -275,31 +289,38 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
                         float(path.length), back, ahead, LP[idx], smode, SP[idx], X0[idx],
                         S0[idx], cur[idx], dist[idx], noise[idx], float(scenario.dt), nsteps,
                         spg, log_every, bool(scenario.stop_at_end), col_idx, buf, bool(log),
-                        options, me, st)
+                        options, me, st, stop=stop)
         status[idx] = st
         metrics[idx] = me
         return buf
 
     def launch(idx, capacity):
         """Run the runs ``idx`` with a log of ``capacity`` rows; returns their log. The
-        compiled loop releases the GIL: chunks of runs go to threads, one per core."""
+        compiled loop releases the GIL: chunks of runs go to threads, one per core, while
+        this thread waits (so that Ctrl-C reaches it and stops the loop)."""
+        chunks = ([idx] if threads == 1 or idx.size == 1
+                  else np.array_split(idx, min(idx.size, 4 * threads)))
         try:
-            if threads == 1 or idx.size == 1:
-                return run_chunk(idx, capacity)
-            chunks = np.array_split(idx, min(idx.size, 4 * threads))
-            with ThreadPoolExecutor(threads) as pool:
-                bufs = list(pool.map(lambda c: run_chunk(c, capacity), chunks))
-            return np.concatenate(bufs, axis=0)
+            with ThreadPoolExecutor(min(threads, len(chunks))) as pool:
+                futures = [pool.submit(run_chunk, c, capacity) for c in chunks]
+                try:
+                    bufs = [f.result() for f in futures]
+                except KeyboardInterrupt:
+                    stop[0] = 1              # every chunk ends within STOP_EVERY steps
+                    _wait_all(futures)
+                    stop[1] = 1
+                    bufs = [f.result() for f in futures]
         except Exception as e:              # numba's typing and lowering errors
             if type(e).__module__.startswith("numba"):
                 raise _engine.compile_error(type(law), e) from e
             raise
+        return bufs[0] if len(bufs) == 1 else np.concatenate(bufs, axis=0)
 
     everyone = np.arange(n)
     capacity = _initial_capacity(scenario, n_rows_max) if log else 0
     LOG = launch(everyone, capacity)
     full = np.flatnonzero(status[:, _ST_LOG] > 0)
-    while full.size:                         # runs that needed more rows: rerun them (the
+    while full.size and not stop[1]:         # runs that needed more rows: rerun them (the
         capacity = min(2 * capacity, n_rows_max)    # same inputs give the same numbers)
         more = launch(full, capacity)
         used = int(status[:, _ST_ROWS].max())
@@ -317,6 +338,11 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     res = Result(scenario=scenario, law=law, columns=cols, log=LOG if log else None,
                  status=status,
                  loop_metrics=metrics, metric_options=(t_start, float(eps)))
+    if stop[1]:
+        t_end = float(np.nanmax(LOG[:, 0, :])) if log and LOG.size else math.nan
+        raise SimulationInterrupted(
+            f"simulation stopped (Ctrl-C){f' at t = {t_end:.2f} s' if log else ''}; "
+            "the result computed so far is in .result", res)
     bad_law = np.flatnonzero(status[:, _ST_LAW] >= 0)
     if bad_law.size:
         i = bad_law[0]

@@ -121,7 +121,7 @@ class VesselModel:
                 raise ValueError(f"controller={controller!r}: the {self.name} model has no "
                                  "autopilot; leave controller=None")
             return np.zeros(1)
-        from usvlos._engine import resolve
+        from usvlos._names import resolve
         return (controller or resolve(self.controller_design)(self)).params()
 
     def check_initial(self, states):

@@ -13,7 +13,8 @@ import itertools
 
 import numba
 import numpy as np
-import pandas as pd
+
+from usvlos._lazy import pandas as pd
 
 try:
     import orjson as _orjson

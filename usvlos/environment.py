@@ -14,7 +14,6 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from usvlos._validate import (
     as_batch,
@@ -53,6 +52,8 @@ def _gauss_markov(rng, n, alpha, sigma):
     b = np.sqrt(1.0 - alpha * alpha)
     w = rng.standard_normal(n)
     w[0] /= b                       # so that x_0 = sigma w_0: the process starts stationary
+    from scipy.signal import lfilter  # imported here: scipy.signal costs 1-2 s to import
+
     return sigma * b * lfilter([1.0], [1.0, -alpha], w)
 
 

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import pandas as pd
 
+from usvlos._lazy import pandas as pd
 from usvlos._validate import check_finite, check_positive
 from usvlos.paths import ssa
 

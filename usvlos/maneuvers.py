@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import pandas as pd
 
+from usvlos._lazy import pandas as pd
 from usvlos._validate import check_finite, check_positive
 from usvlos.vessels import Vessel3DOF, _f3dof
 

@@ -10,7 +10,8 @@ import math
 import numbers
 
 import numpy as np
-import pandas as pd
+
+from usvlos._lazy import pandas as pd
 
 __all__ = ["compute", "check_options", "iae", "ise", "itae", "rms", "overshoot", "overshoot_split",
            "settling_time",

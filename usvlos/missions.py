@@ -143,8 +143,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-import pandas as pd
 
+from usvlos._lazy import pandas as pd
 from usvlos._validate import as_real_array
 from usvlos.paths import Waypoints
 

@@ -54,10 +54,10 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-import pandas as pd
 from numba import types as _nbtypes
 from numba.extending import overload as _overload
 
+from usvlos._lazy import pandas as pd
 from usvlos._validate import as_real_array
 
 __all__ = [

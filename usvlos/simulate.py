@@ -28,11 +28,11 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-import pandas as pd
 
 from usvlos import _engine
 from usvlos import metrics as _metrics
 from usvlos._engine import COLUMNS, LOOP_METRICS, STATUS, log_columns
+from usvlos._lazy import pandas as pd
 from usvlos._validate import as_batch
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.law import GuidanceLaw

@@ -101,12 +101,11 @@ from pathlib import Path
 
 import numba
 import numpy as np
-import pandas as pd
-from tqdm import tqdm
 
 from usvlos import _engine
 from usvlos._csv import csv_bytes as _csv_bytes
 from usvlos._engine import STATUS
+from usvlos._lazy import pandas as pd
 from usvlos.guidance.law import law_class
 from usvlos.guidance.laws import LAWS, GuidanceLaw
 from usvlos.metrics import METRICS
@@ -1305,6 +1304,8 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         n_done = sum(runs_of(i).size for i in done)
         _announce_large(shape, n_runs, n_runs - n_done, len(columns), scenario,
                         lambda m: _run_chunk(*job_of(np.arange(m), True)))
+        from tqdm import tqdm
+
         with tqdm(total=n_runs, initial=n_done, unit="run", desc=f"sweep {cls.name}",
                   file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
             threads = _chunk_threads(len(todo))     # without an executor

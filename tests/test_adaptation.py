@@ -139,6 +139,13 @@ def test_figures_draw():
                                 t_from=200.0)
     fig = ad.strong_current_figure(grid)
     assert len(fig.axes) == 2
+    # no floor: the values are drawn as they are (0 m in no current), on a symlog axis
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "symlog"
+    drawn = np.sort(np.concatenate([ln.get_ydata() for ln in ax.lines if ln.get_marker() != "None"]))
+    d0 = grid[grid["direction_deg"] == grid["direction_deg"].iloc[0]]
+    np.testing.assert_array_equal(drawn, np.sort(d0["max_abs_ye"].to_numpy()))
+    assert drawn.min() < 1e-3                    # below the old unmarked 1e-3 floor
     plt.close(fig)
 
 

@@ -116,3 +116,67 @@ def test_lyapunov_plot_shades_exactly_the_increasing_steps():
     assert verts[:, 0].min() == 1.0 and verts[:, 0].max() == 2.0    # only [t1, t2] rises
     ax = up.plot_lyapunov(t, V, shade_increase=False, logy=False)
     assert len(ax.collections) == 0 and ax.get_yscale() == "linear"
+
+
+# ----------------------------------------------------------------------------------------
+# One palette: each law's colour and line style are defined once, in plotting, and used by
+# every figure, the animation and the command line's plots
+
+
+def test_every_law_has_one_style_and_the_laws_are_told_apart():
+    assert set(up.LAW_STYLES) == set(ul.guidance.LAWS) == set(up.LAW_LABELS)
+    assert set(up.DRAW_ORDER) == set(up.LAW_STYLES)
+    keys = {(s["color"], str(s["ls"]), s["lw"]) for s in up.LAW_STYLES.values()}
+    assert len({k[0] for k in keys}) == len(up.LAW_STYLES)          # a colour each
+    assert all(up.LAW_STYLES[n]["color"] == up.LAW_COLORS[n] for n in up.LAW_STYLES)
+    a, i = up.LAW_STYLES["vfalos"], up.LAW_STYLES["vfilos"]
+    # VFILOS dashed and narrower, drawn after (over) a wider solid VFALOS: both show
+    assert a["ls"] == "-" and i["ls"] != "-" and a["lw"] >= 1.5 * i["lw"]
+    assert up.draw_order(["VFILOS", "VFALOS"]) == ["VFALOS", "VFILOS"]
+    assert up.law_style("VFALOS") == up.law_style("vfalos") == a
+    assert up.law_style("VFALOS") is not a                          # a copy, not the palette
+    assert up.law_style("mine", 0)["ls"] != up.law_style("mine", 1)["ls"]
+
+
+def test_paper_figures_take_the_palette_from_plotting():
+    from usvlos.paper import adaptation, comparison
+    assert comparison.LAW_STYLES is up.LAW_STYLES and comparison.LAW_COLORS is up.LAW_COLORS
+    for n in ("vfalos", "vfilos"):
+        assert adaptation._STYLE[n] == up.LAW_STYLES[n]
+
+
+def _hex(color):
+    from matplotlib.colors import to_hex
+    return to_hex(color)
+
+
+def test_command_line_plot_uses_the_palette_and_says_law_gains_and_current(tmp_path, monkeypatch):
+    from usvlos import cli
+    sc, laws = ul.load_scenario("uturn")
+    sc = sc.replace(duration=30.0)
+    results = {n.upper(): (ul.simulate(sc, laws[n]), "nominal gains") for n in ("vfilos", "vfalos")}
+    figs = []
+    monkeypatch.setattr(plt, "close", lambda fig=None: figs.append(fig))
+    cli._plot_runs(results, tmp_path / "c.png", t_start=20.0)
+    fig = figs[-1]
+    a1, a2 = fig.axes
+    for ax in (a1, a2):
+        drawn = {ln.get_label(): ln for ln in ax.lines if ln.get_label() in results}
+        assert list(drawn) == ["VFALOS", "VFILOS"]                   # VFILOS drawn last, on top
+        for name, ln in drawn.items():
+            st = up.LAW_STYLES[name.lower()]
+            assert _hex(ln.get_color()) == st["color"] and ln.get_linewidth() == st["lw"]
+    assert a2.get_xlabel() == "t [s]" and a2.get_ylabel() == "y_e [m] (> 0 starboard)"
+    title = fig._suptitle.get_text()
+    assert "VFALOS (nominal gains: delta=5 m, gamma=0.002 1/(m s), k=0.3 1/m" in title
+    assert title.endswith("current 0.20 m/s towards 60 deg")
+    assert any("t < 20 s" in t.get_text() for t in a2.get_legend().get_texts())
+
+
+def test_law_gains_and_current_in_words():
+    assert up.law_gains(ul.guidance.ALOS(beta_max=np.deg2rad(15.0))).endswith("beta_max=15 deg")
+    assert up.law_gains(ul.guidance.Nelson(course=False)).endswith("course=false")
+    with pytest.raises(ValueError, match="k holds 2 values"):
+        up.law_gains(ul.guidance.VFALOS(k=np.array([0.1, 0.2])))
+    assert up.current_text(ul.Current(0.3, np.deg2rad(-30.0))) == "current 0.30 m/s towards 330 deg"
+    assert up.current_text(ul.Current(0.0, 0.0)) == "no current"

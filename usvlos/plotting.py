@@ -17,6 +17,15 @@ __all__ = [
     "STYLE",
     "COLUMN",
     "DOUBLE",
+    "LAW_COLORS",
+    "LAW_STYLES",
+    "LAW_LABELS",
+    "DRAW_ORDER",
+    "law_style",
+    "law_label",
+    "draw_order",
+    "law_gains",
+    "current_text",
     "style",
     "export",
     "small_texts",
@@ -36,6 +45,74 @@ STYLE = str(Path(__file__).with_name("paper.mplstyle"))
 #: figure widths, in: one column and two columns
 COLUMN, DOUBLE = 3.5, 7.16
 
+#: each law's colour, the same in every figure, animation and command-line plot: the paper's
+#: three laws in a qualitative palette, the baselines in blues, Nelson's field in pink
+LAW_COLORS = {"los": "#a6cee3", "ilos": "#6baed6", "alos": "#2171b5",
+              "tlos": "#1b9e77", "vfilos": "#d95f02", "vfalos": "#7570b3",
+              "nelson": "#e7298a"}
+#: each law's line style (``Axes.plot`` keywords): the baselines dotted and dashed, VFILOS
+#: dashed and drawn on top of a wider solid VFALOS (the two often coincide, and both show)
+LAW_STYLES = {
+    "los": dict(color=LAW_COLORS["los"], ls=":", lw=1.2),
+    "ilos": dict(color=LAW_COLORS["ilos"], ls="-.", lw=0.9),
+    "alos": dict(color=LAW_COLORS["alos"], ls=(0, (5, 1.5)), lw=0.9),
+    "tlos": dict(color=LAW_COLORS["tlos"], ls="-", lw=0.9),
+    "vfalos": dict(color=LAW_COLORS["vfalos"], ls="-", lw=1.6),
+    "vfilos": dict(color=LAW_COLORS["vfilos"], ls=(0, (3, 2)), lw=0.9),
+    "nelson": dict(color=LAW_COLORS["nelson"], ls=(0, (1, 1, 3, 1)), lw=0.9),
+}
+#: the laws' names as figures print them
+LAW_LABELS = {"los": "LOS", "ilos": "ILOS", "alos": "ALOS", "tlos": "TLOS", "vfilos": "VFILOS",
+              "vfalos": "VFALOS", "nelson": "Nelson"}
+#: the order in which lines are drawn (VFILOS after VFALOS: dashed over solid)
+DRAW_ORDER = ("los", "ilos", "alos", "tlos", "nelson", "vfalos", "vfilos")
+#: styles of laws not in the palette (a user's), by their position among the unknown ones
+_OTHER_STYLES = tuple(dict(color="k", ls=ls, lw=1.0) for ls in ("-", "--", ":", "-."))
+
+
+def law_style(name, other=0):
+    """The ``Axes.plot`` keywords of the law ``name`` (any case): its colour, line style and
+    width from :data:`LAW_STYLES`, a fresh dict. A law not in the palette (a user's) is drawn
+    in black with the ``other``-th of four line styles.
+
+    Examples
+    --------
+    >>> law_style("VFALOS")
+    {'color': '#7570b3', 'ls': '-', 'lw': 1.6}
+    >>> law_style("mylaw", other=1)
+    {'color': 'k', 'ls': '--', 'lw': 1.0}
+    """
+    key = str(name).lower()
+    if key in LAW_STYLES:
+        return dict(LAW_STYLES[key])
+    return dict(_OTHER_STYLES[int(other) % len(_OTHER_STYLES)])
+
+
+def law_label(name):
+    """The printed name of the law ``name`` (any case): ``"vfalos"`` -> ``"VFALOS"``; a law not
+    in :data:`LAW_LABELS` keeps its own name.
+
+    Examples
+    --------
+    >>> law_label("nelson"), law_label("CurvatureLOS")
+    ('Nelson', 'CurvatureLOS')
+    """
+    return LAW_LABELS.get(str(name).lower(), str(name))
+
+
+def draw_order(names):
+    """``names`` in :data:`DRAW_ORDER` (any case), the others after them in their order.
+
+    Examples
+    --------
+    >>> draw_order(["VFILOS", "mine", "VFALOS", "TLOS"])
+    ['TLOS', 'VFALOS', 'VFILOS', 'mine']
+    """
+    names = list(names)
+    rank = {n: i for i, n in enumerate(DRAW_ORDER)}
+    known = sorted((n for n in names if str(n).lower() in rank), key=lambda n: rank[str(n).lower()])
+    return known + [n for n in names if str(n).lower() not in rank]
+
 
 @contextlib.contextmanager
 def style():
@@ -43,6 +120,76 @@ def style():
     import matplotlib.pyplot as plt
     with plt.style.context(STYLE):
         yield
+
+
+def _unit(doc):
+    """The unit at the end of a parameter's doc (``"lookahead distance, m"`` -> ``"m"``)."""
+    _, sep, tail = str(doc).rpartition(", ")
+    tail = tail.strip()
+    if not sep or not tail:
+        return ""
+    return tail if " " not in tail or tail.startswith("1/(") else ""
+
+
+def law_gains(law, digits=3):
+    """The parameters of a law (one run) as a short text with units: numbers to ``digits``
+    significant digits, angles in degrees, flags as true / false.
+
+    Examples
+    --------
+    >>> import usvlos as ul
+    >>> law_gains(ul.guidance.VFALOS())
+    'delta=5 m, gamma=0.002 1/(m s), k=0.3 1/m, r_min=1 m, beta_max=20 deg'
+    >>> law_gains(ul.guidance.TLOS(delta_min=0.709097))
+    'delta_min=0.709 m, delta_max=4 m, k_delta=1 1/m^2, arc_min=true, kappa_arc=0 1/m'
+    """
+    import dataclasses
+    parts = []
+    for f in dataclasses.fields(law):
+        v = getattr(law, f.name)
+        if np.ndim(v):
+            v = np.asarray(v).ravel()
+            if v.size != 1:
+                raise ValueError(f"law={law.name}: {f.name} holds {v.size} values; law_gains "
+                                 "describes one run")
+            v = v[0]
+        if isinstance(v, (bool, np.bool_)):
+            parts.append(f"{f.name}={'true' if v else 'false'}")
+        elif f.metadata.get("unit") == "rad":
+            parts.append(f"{f.name}={np.rad2deg(float(v)):.{digits}g} deg")
+        else:
+            unit = _unit(f.metadata.get("doc", ""))
+            parts.append(f"{f.name}={float(v):.{digits}g}" + (f" {unit}" if unit else ""))
+    return ", ".join(parts)
+
+
+def current_text(current):
+    """The current of a scenario in words (its speed and where it flows towards, NED).
+
+    Examples
+    --------
+    >>> import usvlos as ul
+    >>> current_text(ul.Current(0.2, np.deg2rad(60.0)))
+    'current 0.20 m/s towards 60 deg'
+    >>> current_text(ul.Current(0.15, np.deg2rad(45.0), speed_std=0.05, direction_std=0.35))
+    'current 0.15 m/s towards 45 deg (Gauss-Markov: std 0.05 m/s, 20 deg)'
+    >>> current_text(None)
+    'no current'
+    """
+    if current is None:
+        return "no current"
+    if getattr(current, "_table", None) is not None:
+        return "current from a table of its time history"
+    speed, direction = np.ravel(current.speed), np.ravel(current.direction)
+    if speed.size != 1 or direction.size != 1:
+        return "current varied over the runs"
+    if float(speed[0]) == 0.0 and not current.speed_std:
+        return "no current"
+    text = f"current {float(speed[0]):.2f} m/s towards {np.rad2deg(float(direction[0])) % 360:.0f} deg"
+    if current.speed_std or current.direction_std:
+        text += (f" (Gauss-Markov: std {current.speed_std:.2f} m/s, "
+                 f"{np.rad2deg(current.direction_std):.0f} deg)")
+    return text
 
 
 def export(fig, name, out="figures", formats=("pdf", "png")):

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from usvlos import paths as _paths
+from usvlos import plotting as _plotting
 from usvlos._validate import check_finite, check_nonnegative, check_positive
 from usvlos.environment import Current
 from usvlos.guidance.laws import VFALOS, VFILOS
@@ -71,8 +72,9 @@ ZETAS = (1.0, 0.5)
 #: package default of 20 degrees is Fossen's, and binds in strong cross-currents)
 BETA_MAX = math.radians(80.0)
 LAW_NAMES = ("vfalos", "vfilos")
-_LABEL = {"vfalos": "VFALOS", "vfilos": "VFILOS"}
-_STYLE = {"vfalos": dict(color="#7570b3", ls="-"), "vfilos": dict(color="#d95f02", ls="--")}
+_LABEL = {n: _plotting.law_label(n) for n in LAW_NAMES}
+#: the package's palette (:data:`usvlos.plotting.LAW_STYLES`)
+_STYLE = {n: _plotting.law_style(n) for n in LAW_NAMES}
 _LINE = (0.0, 0.0)
 
 
@@ -744,7 +746,7 @@ def regimes_figure(results, runs=None, titles=None, t_window=None):
         for k, (res, run, title) in enumerate(zip(results, runs, titles)):
             ax = axes[k, 0]
             for law, r in res.items():
-                ax.plot(r["t"][run], r["y_e"][run], label=_LABEL[law], lw=0.9, **_STYLE[law])
+                ax.plot(r["t"][run], r["y_e"][run], label=_LABEL[law], **_STYLE[law])
             ax.set_ylabel("$y_e$ [m]")
             ax.set_title(title)
             if t_window is not None:
@@ -759,17 +761,25 @@ def regimes_figure(results, runs=None, titles=None, t_window=None):
 STRONG_SPEEDS = tuple(round(0.1 * i, 6) for i in range(27))      # 0 to 2.6 m/s
 
 
-def strong_current_figure(grid, threshold=1.0):
+def strong_current_figure(grid, threshold=1.0, linthresh=0.01):
     """Largest |y_e| (after the transient) against the current speed, per direction and gain,
     both laws; the dotted line is the following threshold.
+
+    The axis is logarithmic above ``linthresh`` and linear below it (symlog), so that runs
+    that follow the path exactly (0 m in a weak current) are drawn at 0, not clipped to a floor.
 
     Parameters
     ----------
     grid : DataFrame
         From :func:`strong_current`, e.g. of the Otter over :data:`STRONG_SPEEDS`.
+    threshold : float
+        The following threshold drawn, m.
+    linthresh : float
+        Where the axis turns from linear (below) to logarithmic (above), m.
     """
     from usvlos.plotting import DOUBLE, style
     plt = _plt()
+    check_positive("linthresh", linthresh)
     dirs = list(dict.fromkeys(grid["direction_deg"]))
     with style():
         fig, axes = plt.subplots(1, len(dirs), figsize=(DOUBLE, 2.4), squeeze=False, sharey=True)
@@ -778,12 +788,15 @@ def strong_current_figure(grid, threshold=1.0):
                                                                          sort=False):
                 st = dict(_STYLE[law])
                 st["marker"] = "o" if zeta == 1.0 else "s"
-                ax.semilogy(g["speed"], np.maximum(g["max_abs_ye"], 1e-3), ms=3, lw=0.9,
-                            label=rf"{_LABEL[law]}, $\zeta$ = {zeta:g}", **st)
+                ax.plot(g["speed"], g["max_abs_ye"], ms=3,
+                        label=rf"{_LABEL[law]}, $\zeta$ = {zeta:g}", **st)
+            ax.set_yscale("symlog", linthresh=linthresh, linscale=0.5)
+            ax.axhspan(0.0, linthresh, color="0.92", zorder=0, lw=0)
             ax.axhline(threshold, color="0.4", lw=0.8, ls=":")
             ax.set_xlabel("current speed [m/s]")
             ax.set_title(f"Otter at 1.5 m/s, current towards {d:.0f}° from the path")
-        axes[0, 0].set_ylabel(r"max $|y_e|$ over $t \geq$ 300 s [m]")
+        axes[0, 0].set_ylabel(r"max $|y_e|$ over $t \geq$ 300 s [m]" + "\n"
+                              + f"(shaded: linear below {linthresh:g} m)")
         handles, labels = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncol=4)
     return fig

@@ -46,7 +46,7 @@ def test_law_angles_are_pinned_to_the_laws_fields():
     (BASE + "[laws.tlos]\ndelta = 5\n", r"TLOS has no parameter\(s\) \['delta'\]"),
     (BASE + "[laws.vfalos]\nk = true\n", r"VFALOS k=True must be a real number, not a bool"),
     (BASE + "[laws.nelson]\ncourse = 2\n", r"Nelson course=2 must be true or false"),
-    (BASE + "[laws.vfalos]\nk = -1\n", r"\[laws.vfalos\]: VFALOS: k=-1(.0)? must be > 0"),
+    (BASE + "[laws.vfalos]\nk = -1\n", r"\[laws.vfalos\]: k=-1(.0)? must be > 0$"),
     (BASE + "[laws.pid]\n", r"law='pid' is not known"),
     (BASE + "[laws]\nvfalos = 3\n", r"\[laws.vfalos\] is 3; a table is expected"),
     (BASE + "[current]\nspeed = 0.2\nspeed_deg = 3\n", r"speed is not an angle"),

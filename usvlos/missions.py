@@ -152,7 +152,7 @@ __all__ = [
     "load", "Mission", "Skipped", "to_ned", "to_geodetic",
     "FORMATS", "MAV_CMD", "GLOBAL_FRAMES", "WGS84_A", "WGS84_F", "EXAMPLE_DIR",
     "MERGE_DISTANCE", "FLAT_FRAME_WARN", "PLAN_VERSIONS", "PLAN_MISSION_VERSIONS",
-    "flat_frame_error",
+    "flat_frame_error", "list_missions", "resolve_mission",
 ]
 
 #: WGS-84 semi-major axis (m).
@@ -1104,6 +1104,41 @@ def _commands_set(commands):
     return frozenset(int(c) for c in cs)
 
 
+def list_missions():
+    """The missions shipped with the package (:data:`EXAMPLE_DIR`), by the names that find them:
+    ``{name: file}``. A file is named by its file name (``"lake.plan"``); its stem alone
+    (``"lake"``) names the first of its formats in the order of :data:`FORMATS`.
+
+    Examples
+    --------
+    >>> {n: f.name for n, f in list_missions().items()}
+    {'lake': 'lake.waypoints', 'lake.plan': 'lake.plan', 'lake.waypoints': 'lake.waypoints', 'lake_track': 'lake_track.gpx', 'lake_track.gpx': 'lake_track.gpx'}
+    """
+    files = sorted(f for f in EXAMPLE_DIR.iterdir() if f.suffix.lower() in FORMATS)
+    rank = {ext: k for k, ext in enumerate(FORMATS)}
+    out = {}
+    for f in sorted(files, key=lambda f: (f.stem, rank[f.suffix.lower()])):
+        out.setdefault(f.stem, f)
+        out[f.name] = f
+    return dict(sorted(out.items()))
+
+
+def resolve_mission(file):
+    """The file of a mission given by file name or path, or by the name of a shipped one
+    (:func:`list_missions`): an existing file wins; a bare name (no folder) that is not a file
+    is looked up among the shipped missions; anything else is returned as given.
+
+    Examples
+    --------
+    >>> resolve_mission("lake").name
+    'lake.waypoints'
+    """
+    src = Path(os.fspath(file))
+    if src.exists() or src.parent != Path("."):
+        return src
+    return list_missions().get(str(src), src)
+
+
 def load(file, turn_radius=None, *, origin=None, include_home=False, format=None,
          lat=None, lon=None, delimiter=",", gpx=None, commands=(16, 22), survey="items") -> Mission:
     """Read a mission or track file into a :class:`Mission` (local NED points and their lines).
@@ -1111,7 +1146,8 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
     Parameters
     ----------
     file : str or os.PathLike
-        ``.waypoints``, ``.plan``, ``.csv`` or ``.gpx`` file (see the module docstring).
+        ``.waypoints``, ``.plan``, ``.csv`` or ``.gpx`` file (see the module docstring), or
+        the name of a mission shipped with the package (:func:`list_missions`: ``"lake"``).
     turn_radius : float, optional
         Fillet radius (m) stored as the mission's default for :meth:`Mission.path`; the
         path is built here, so a radius that does not fit is reported at once (file and
@@ -1159,7 +1195,7 @@ def load(file, turn_radius=None, *, origin=None, include_home=False, format=None
     """
     if not isinstance(file, (str, os.PathLike)):
         raise ValueError(f"file={file!r} must be a file name (str or os.PathLike)")
-    src = os.fspath(file)
+    src = os.fspath(resolve_mission(file)) if os.fspath(file) else os.fspath(file)
     if os.path.isdir(src):
         raise ValueError(f"{src!r} is a directory; a mission file is expected")
     if format is None:

@@ -201,7 +201,29 @@ def build_law(name, params, where="", base=None):
     try:
         return cls(**values)
     except ValueError as e:
-        raise ValueError(f"{prefix}{cls.__name__}: {e}") from None
+        raise ValueError(_once(str(e), cls.__name__, where)) from None
+
+
+def _once(message, law, where):
+    """A law's error message under ``where`` (which names the law), naming the law once:
+    ``--law vfalos: k=-1.0 must be > 0``, not ``--law vfalos: VFALOS: k=-1.0 must be > 0
+    (VFALOS)``; without ``where`` the law's own message (it names the law).
+
+    Examples
+    --------
+    >>> _once("k=-1.0 must be > 0 (VFALOS)", "VFALOS", "--law vfalos")
+    '--law vfalos: k=-1.0 must be > 0'
+    >>> _once("k=-1.0 must be > 0 (VFALOS)", "VFALOS", "")
+    'k=-1.0 must be > 0 (VFALOS)'
+    """
+    if not where:
+        return message if law in message else f"{law}: {message}"
+    suffix, prefix = f" ({law})", f"{law}: "
+    if message.endswith(suffix):
+        message = message[:-len(suffix)]
+    if message.startswith(prefix):
+        message = message[len(prefix):]
+    return f"{where}: {message}"
 
 
 def _table(value, where, what="a table"):

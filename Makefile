@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_own_law.py
 	$(PY) benchmarks/bench_store.py
 	$(PY) benchmarks/bench_one_run_floor.py
+	$(PY) benchmarks/bench_animation.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

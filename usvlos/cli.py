@@ -7,7 +7,9 @@ Examples (shell)::
 
     usvlos scenarios
     usvlos simulate uturn --law vfalos --set delta=5 --out run.csv --plot run.png
-    usvlos simulate --mission lake.waypoints --turn-radius 5 --law vfalos --out run.csv
+    usvlos simulate uturn --law vfalos --gains nominal     # the scenario file's values
+    usvlos simulate --mission lake --turn-radius 5 --law vfalos --out run.csv
+    usvlos missions
     usvlos compare uturn --laws tlos,vfilos,vfalos --out results/uturn
     usvlos sweep uturn --law vfalos --grid k=0.1:1.0:10 --grid r_min=0.5,1,2 --out sweep.csv
     usvlos animate uturn --laws tlos,vfalos --out uturn.gif
@@ -20,6 +22,7 @@ import argparse
 import math
 import re
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -267,7 +270,7 @@ def _load(args):
         from usvlos import missions
         from usvlos.scenario import Scenario
         from usvlos.vessels import Otter
-        mission = missions.load(args.mission)
+        mission = missions.load(_mission_file(args.mission))
         path = mission.path(turn_radius=args.turn_radius)
         duration = 3600.0 if args.duration is None else args.duration
         scenario = Scenario(vessel=Otter(), path=path, duration=duration,
@@ -284,9 +287,20 @@ def _load(args):
             scenario = scenario.replace(duration=args.duration)
     t_start = getattr(args, "t_start", None)
     if t_start is not None and not 0.0 <= t_start < scenario.duration:
-        raise CLIError(f"--t-start {t_start:g} must lie in [0, {scenario.duration:g}) s, within "
-                       "the run's duration")
+        default = " (the default)" if t_start == T_START else ""
+        raise CLIError(f"--t-start {t_start:g}{default} must lie in [0, {scenario.duration:g}) "
+                       "s, within the run's duration")
     return scenario, laws
+
+
+def _mission_file(text):
+    """The file of ``--mission``: a file, or the name of a shipped mission."""
+    from usvlos import missions
+    f = missions.resolve_mission(text)
+    if not f.exists() and Path(text).parent == Path(".") and not Path(text).suffix:
+        raise CLIError(f"--mission {text!r} is not a file nor one of the shipped missions "
+                       f"{sorted(missions.list_missions())}")
+    return f
 
 
 def _law_ref(name, laws):
@@ -303,11 +317,37 @@ def _law_ref(name, laws):
                    "or give package.module:ClassName")
 
 
-def _law(name, laws, overrides):
-    """The law ``name`` (see :func:`_law_ref`) with ``overrides``, from the scenario's values."""
+#: where ``--gains`` takes a law's values from
+GAINS = ("tuned", "nominal")
+
+
+def _base_law(name, laws, gains, path):
+    """The law whose values ``name`` starts from, and what they are: ``(law or None, text)``.
+
+    ``gains="tuned"``: the law of the fair comparison (notebook 04,
+    :func:`usvlos.paper.comparison.tuned_laws`, TLOS' arc rule set to ``path``) when the law
+    was tuned; otherwise, and with ``gains="nominal"``, the scenario file's values (set by
+    hand, not tuned), or the law's defaults.
+    """
+    key = name.lower()
+    if gains == "tuned":
+        from usvlos.paper.comparison import tuned_laws, tuned_parameters
+        if key in tuned_parameters():
+            return tuned_laws(path, [key])[key], "tuned gains"
+    if key in laws:
+        return laws[key], "nominal gains" if gains == "nominal" else "nominal gains (not tuned)"
+    return None, "default gains" if gains == "nominal" else "default gains (not tuned)"
+
+
+def _law(name, laws, overrides, gains="nominal", path=None):
+    """The law ``name`` (see :func:`_law_ref`) with ``overrides`` on the values ``gains`` says
+    (:func:`_base_law`): ``(law, what its gains are)``."""
     from usvlos.scenario_files import build_law
-    return build_law(_law_ref(name, laws), overrides, f"--law {name}",
-                     base=laws.get(name.lower()))
+    base, what = _base_law(name, laws, gains, path)
+    law = build_law(_law_ref(name, laws), overrides, f"--law {name}", base=base)
+    if overrides:
+        what += f", {', '.join(sorted(overrides))} from --set"
+    return law, what
 
 
 def _law_names(text, option="--laws"):
@@ -330,6 +370,15 @@ def _cmd_scenarios(args):
     return 0
 
 
+def _cmd_missions(args):
+    from usvlos import missions
+    for name, f in missions.list_missions().items():
+        m = missions.load(f)
+        print(f"{name:16s} {f.name} ({missions.FORMATS[f.suffix.lower()]}, {len(m.points)} "
+              f"points, {m.path().length:.0f} m)")
+    return 0
+
+
 _PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
@@ -339,36 +388,82 @@ def _cmd_simulate(args):
     plot = _output_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot is not None else None
     scenario, laws = _load(args)
     overrides = parse_set(args.set, _law_ref(args.law, laws))  # names and types checked first
-    law = _law(args.law, laws, overrides)
+    law, gains = _law(args.law, laws, overrides, args.gains, scenario.path)
     res = ul.simulate(scenario, law)
     m = res.metrics(t_start=args.t_start)
-    cols = ["rms_ye", "mean_abs_ye", "max_abs_ye", "overshoot", "settling_time",
-            "time_to_complete"]
-    print(f"{law.name}: " + ", ".join(f"{c}={m[c][0]:.3f}" for c in cols))
+    print(_law_line(law, gains))
+    print(_metrics_line(m, args.t_start))
     if out is not None:
         res.df.to_csv(out, index=False)
         print(f"wrote {out}")
     if plot is not None:
-        _plot_runs({law.name: res}, plot)
+        _plot_runs({law.name: (res, gains)}, plot, args.t_start)
         print(f"wrote {plot}")
     return 0
 
 
-def _plot_runs(results, out):
+#: the metrics the command line prints, with their units
+_METRIC_UNITS = {"rms_ye": "m", "mean_abs_ye": "m", "max_abs_ye": "m", "overshoot": "m",
+                 "settling_time": "s", "time_to_complete": "s"}
+
+
+def _window(t_start):
+    return "the whole run" if t_start is None else f"t >= {t_start:g} s"
+
+
+def _law_line(law, gains):
+    from usvlos.plotting import law_gains, law_label
+    return f"{law_label(law.name)}, {gains}: {law_gains(law)}"
+
+
+def _metrics_line(m, t_start, cols=tuple(_METRIC_UNITS)):
+    """The metrics of run 0 with their units and the window they were taken over."""
+    return (f"  metrics over {_window(t_start)}: "
+            + ", ".join(f"{c}={_value(m[c][0], c)}" for c in cols))
+
+
+def _value(v, metric):
+    """A metric with its unit; a time that never came is said in words, not as nan."""
+    if math.isfinite(v):
+        return f"{v:.3f} {_METRIC_UNITS[metric]}"
+    return _NEVER.get(metric, "n/a")
+
+
+#: what a metric's NaN means: the time never came
+_NEVER = {"settling_time": "never", "time_to_complete": "not completed"}
+
+
+def _plot_runs(results, out, t_start=None):
+    """Plan view and cross-track error of ``{label: (Result, gains)}``, in the package's
+    palette (:func:`usvlos.plotting.law_style`), titled with the laws, their gains and the
+    current."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from usvlos import plotting
+    first = next(iter(results.values()))[0]
     with plotting.style():
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.0))
-        first = True
-        for name, res in results.items():
-            plotting.plot_trajectory(res, ax=a1, path=first, label=name)
-            plotting.plot_cross_track(res, ax=a2, labels=[name])
-            first = False
-        a1.legend()
-        a2.legend()
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(plotting.DOUBLE, 3.6), layout="constrained")
+        names = plotting.draw_order(results)
+        others = [n for n in names if n.lower() not in plotting.LAW_STYLES]
+        for name in names:
+            res, _ = results[name]
+            st = plotting.law_style(name, others.index(name) if name in others else 0)
+            plotting.plot_trajectory(res, ax=a1, path=name == names[0], label=name, **st)
+            plotting.plot_cross_track(res, ax=a2, labels=[name], **st)
+        if t_start:
+            a2.axvspan(0.0, t_start, color="0.9", lw=0, zorder=0,
+                       label=f"not in the metrics (t < {t_start:g} s)")
+        a1.set_title("plan view")
+        a2.set_title("cross-track error")
+        a1.legend(loc="best")
+        a2.legend(loc="best")
+        lines = [f"{plotting.law_label(res.law.name)} ({gains}: {plotting.law_gains(res.law)})"
+                 for res, gains in results.values()]
+        lines = [w for line in lines for w in textwrap.wrap(line, 120, subsequent_indent="  ")]
+        fig.suptitle("\n".join(lines + [plotting.current_text(first.scenario.current)]),
+                     fontsize=8)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     plotting.export(fig, out.stem, out.parent, formats=(out.suffix.lstrip(".") or "png",))
@@ -384,17 +479,28 @@ def _cmd_compare(args):
     scenario, laws = _load(args)
     results = {}
     for name in names:
-        results[name.upper()] = ul.simulate(scenario, _law(name, laws, {}))
+        law, gains = _law(name, laws, {}, args.gains, scenario.path)
+        print(_law_line(law, gains))
+        results[name.upper()] = (ul.simulate(scenario, law), gains)
     table = pd.concat([r.metrics(t_start=args.t_start, parameters=False).assign(law=k)
-                       for k, r in results.items()], ignore_index=True)
+                       for k, (r, _) in results.items()], ignore_index=True)
     table = table[["law"] + [c for c in table.columns if c != "law"]]
     table.to_csv(out / "metrics.csv", index=False, float_format="%.6g")
-    _plot_runs(results, out / "compare.png")
-    _plot_runs(results, out / "compare.pdf")
-    print(table[["law", "rms_ye", "max_abs_ye", "overshoot", "settling_time"]]
-          .to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    _plot_runs(results, out / "compare.png", args.t_start)
+    _plot_runs(results, out / "compare.pdf", args.t_start)
+    print(_metrics_table(table, args.t_start))
     print(f"wrote {out / 'metrics.csv'}, {out / 'compare.png'}, {out / 'compare.pdf'}")
     return 0
+
+
+def _metrics_table(table, t_start, cols=("rms_ye", "max_abs_ye", "overshoot", "settling_time")):
+    """The compared laws' metrics, one row each, the units in the header."""
+    width = max(len(c) + len(_METRIC_UNITS[c]) + 5 for c in cols)
+    head = f"{'law':8s}" + "".join(f"{f'{c} [{_METRIC_UNITS[c]}]':>{width}s}" for c in cols)
+    rows = [f"{r['law']:8s}" + "".join(f"{r[c]:>{width}.3f}" if math.isfinite(r[c])
+                                       else f"{_NEVER.get(c, 'n/a'):>{width}s}" for c in cols)
+            for _, r in table.iterrows()]
+    return "\n".join([f"metrics over {_window(t_start)}:", head, *rows])
 
 
 def _cmd_sweep(args):
@@ -412,8 +518,10 @@ def _cmd_sweep(args):
     seeds = parse_seeds(args.seeds) if args.seeds is not None else None
     _output_file(args.out, "--out", must_write=False)   # a finished store may be read-only
     scenario, laws = _load(args)
-    fixed = laws[args.law.lower()].params() if args.law.lower() in laws else {}
+    base, gains = _base_law(args.law, laws, args.gains, scenario.path)
+    fixed = base.params() if base is not None else {}
     fixed.update(overrides)
+    print(f"{args.law.upper()}: {gains} for the parameters not in the grid")
     fixed = {k: v for k, v in fixed.items() if k not in grid}
     table = ul.sweep(scenario, law=args.law, grid=grid, fixed=fixed, seeds=seeds,
                      store=args.out, progress=not args.quiet, t_start=args.t_start)
@@ -430,9 +538,19 @@ def _cmd_animate(args):
     scenario, laws = _load(args)
     # the frames of the whole duration (a run that ends early has fewer)
     animation.check_options(args.out, args.fps, args.speedup, duration=scenario.duration)
-    results = {n.upper(): ul.simulate(scenario, _law(n, laws, {})) for n in names}
-    files = animation.animate(results, args.out, fps=args.fps, speedup=args.speedup)
-    print("wrote " + ", ".join(files))
+    results, gains = {}, {}
+    for n in names:
+        law, gains[n.upper()] = _law(n, laws, {}, args.gains, scenario.path)
+        print(_law_line(law, gains[n.upper()]))
+        results[n.upper()] = ul.simulate(scenario, law)
+    files = animation.animate(results, args.out, fps=args.fps, speedup=args.speedup,
+                              gains=gains)
+    t_end = max(float(r.run(0)["t"].max()) for r in results.values())
+    n = animation.frame_count(t_end, args.fps, args.speedup)
+    w, h = animation.SIZE
+    for f in files:
+        print(f"wrote {f}: {n} frames of {w} x {h} px, {n / args.fps:.1f} s at {args.fps} fps "
+              f"({t_end:.0f} s simulated), {Path(f).stat().st_size / 1e6:.2f} MB")
     return 0
 
 
@@ -447,63 +565,110 @@ def _cmd_figures(args):
     return 0
 
 
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` shows every option's default (those without one say what applies)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "%(default)" in text or "(default" in text or action.default in (None, False,
+                                                                           argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+#: the default start of the metrics window, s: the window of the fair comparison (notebook
+#: 04, :class:`usvlos.paper.comparison.Objective`), after the approach from the start offset
+T_START = 20.0
+
+
+def _scenario_args(sp, mission=False, t_start=True):
+    sp.add_argument("scenario", nargs="?", help="scenario name (see 'usvlos scenarios') "
+                    "or .toml file")
+    sp.add_argument("--duration", type=_finite_arg, help="override the duration, s (default: "
+                    "the scenario's; 3600 s with --mission)")
+    if t_start:
+        sp.add_argument("--t-start", type=_finite_arg, default=T_START,
+                        help="start of the metrics window, s, in [0, duration): the approach "
+                        "from the start offset is not scored")
+    if mission:
+        sp.add_argument("--mission", help="a mission file (.waypoints, .plan, .csv, .gpx) or "
+                        "the name of a shipped one (see 'usvlos missions'), instead of a "
+                        "SCENARIO: the Otter at 1.5 m/s from its first point, no current "
+                        "(default: none, a SCENARIO)")
+        sp.add_argument("--turn-radius", type=_finite_arg, default=None,
+                        help="fillet radius at the mission's waypoints, m (default: sharp "
+                        "corners)")
+
+
+def _gains_arg(sp):
+    sp.add_argument("--gains", choices=GAINS, default="tuned",
+                    help="the laws' values: 'tuned' = the fair comparison's (one search for "
+                    "every law, notebook 04, data/results/tuned_parameters.csv; TLOS' arc rule "
+                    "set to the path), 'nominal' = the scenario file's (set by hand, not "
+                    "tuned) or the law's defaults; a law that was not tuned takes its nominal "
+                    "values")
+
+
 def _parser():
     p = _Parser(prog="usvlos", description="LOS path following of USVs: "
-                "simulate, compare and sweep guidance laws.")
+                "simulate, compare and sweep guidance laws.", formatter_class=_Formatter)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
-    def scenario_args(sp, mission=False):
-        sp.add_argument("scenario", nargs="?", help="scenario name (see 'usvlos scenarios') "
-                        "or .toml file")
-        sp.add_argument("--duration", type=_finite_arg, help="override the duration, s")
-        sp.add_argument("--t-start", type=_finite_arg, default=None,
-                        help="start of the metrics window, s (in [0, duration))")
-        if mission:
-            sp.add_argument("--mission", help="a .waypoints, .plan, .csv or .gpx mission file")
-            sp.add_argument("--turn-radius", type=_finite_arg, default=None,
-                            help="fillet radius at the mission's waypoints, m")
+    def add(name, **kw):
+        return sub.add_parser(name, formatter_class=_Formatter, **kw)
 
-    s = sub.add_parser("scenarios", help="list the scenario files")
+    s = add("scenarios", help="list the scenario files")
     s.set_defaults(func=_cmd_scenarios)
 
-    s = sub.add_parser("simulate", help="run one law on a scenario or mission")
-    scenario_args(s, mission=True)
-    s.add_argument("--law", default="vfalos", help="guidance law (default vfalos)")
+    s = add("missions", help="list the mission files shipped with the package")
+    s.set_defaults(func=_cmd_missions)
+
+    s = add("simulate", help="run one law on a scenario or mission")
+    _scenario_args(s, mission=True)
+    s.add_argument("--law", default="vfalos", help="guidance law")
+    _gains_arg(s)
     s.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="law parameter (repeatable; NAME_deg in degrees, angles only)")
-    s.add_argument("--out", help="CSV file of the run's log")
-    s.add_argument("--plot", help="figure file (.png, .pdf or .svg)")
+                   help="law parameter (repeatable; NAME_deg in degrees, angles only; "
+                   "default: none, the --gains values)")
+    s.add_argument("--out", help="CSV file of the run's log (default: none)")
+    s.add_argument("--plot", help="figure file (.png, .pdf or .svg; default: none)")
     s.set_defaults(func=_cmd_simulate)
 
-    s = sub.add_parser("compare", help="run several laws: metrics table + figure")
-    scenario_args(s, mission=True)
+    s = add("compare", help="run several laws: metrics table + figure")
+    _scenario_args(s, mission=True)
     s.add_argument("--laws", default="tlos,vfilos,vfalos", help="comma-separated laws")
+    _gains_arg(s)
     s.add_argument("--out", required=True, help="output folder")
     s.set_defaults(func=_cmd_compare)
 
-    s = sub.add_parser("sweep", help="parameter grid x seeds, resumable store")
-    scenario_args(s, mission=True)
-    s.add_argument("--law", default="vfalos")
-    s.add_argument("--grid", action="append", metavar="NAME=A:B:N|a,b,c", help="repeatable")
-    s.add_argument("--set", action="append", metavar="NAME=VALUE", help="fixed law parameter")
-    s.add_argument("--seeds", help="A:B (range, B excluded) or a,b,c; integers in [0, 2**63)")
+    s = add("sweep", help="parameter grid x seeds, resumable store")
+    _scenario_args(s, mission=True)
+    s.add_argument("--law", default="vfalos", help="guidance law")
+    _gains_arg(s)
+    s.add_argument("--grid", action="append", metavar="NAME=A:B:N|a,b,c",
+                   help="law parameter swept (repeatable; default: none, at least one needed)")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="fixed law parameter (default: none, the --gains values)")
+    s.add_argument("--seeds", help="A:B (range, B excluded) or a,b,c; integers in [0, 2**63) "
+                   "(default: the scenario's seed)")
     s.add_argument("--out", required=True, help="store: .csv file (resumes if it exists)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_sweep)
 
-    s = sub.add_parser("animate", help="GIF (and MP4 where ffmpeg exists) of a comparison")
-    scenario_args(s, mission=True)
+    s = add("animate", help="MP4 (where ffmpeg exists) or GIF of a comparison")
+    _scenario_args(s, mission=True, t_start=False)
     s.add_argument("--laws", default="vfalos", help="comma-separated laws")
+    _gains_arg(s)
     s.add_argument("--out", required=True, help=".gif or .mp4 file")
     s.add_argument("--fps", type=_int_arg, default=10, help="frames per second, 1 to 60")
     s.add_argument("--speedup", type=_finite_arg, default=10.0,
                    help="simulated s per real s (at most 3000 frames)")
     s.set_defaults(func=_cmd_animate)
 
-    s = sub.add_parser("figures", help="regenerate the paper figures")
+    s = add("figures", help="regenerate the paper figures")
     s.add_argument("names", nargs="*", help="figure names (default: all)")
-    s.add_argument("--out", default="figures")
+    s.add_argument("--out", default="figures", help="output folder")
     s.set_defaults(func=_cmd_figures)
     return p
 

@@ -50,12 +50,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.stats import qmc
 
 from usvlos import paths as _paths
+from usvlos import plotting as _plotting
 from usvlos.control import design_autopilot
 from usvlos.environment import Current, SensorNoise
 from usvlos.guidance.laws import LAWS, GuidanceLaw, make_law
@@ -72,7 +74,7 @@ __all__ = [
     "monte_carlo", "summarize", "MonteCarloStudy", "lake_study", "spread_bands",
     "robustness_envelope", "default_envelopes", "sensitivity", "winners",
     "tuning_figure", "paths_figure", "cross_track_figure", "monte_carlo_figure",
-    "lake_figure", "envelope_figure",
+    "lake_figure", "envelope_figure", "arc_window", "arc_figure", "TUNED_PARAMETERS", "tuned_parameters", "tuned_laws",
 ]
 
 #: the laws compared, baselines first
@@ -80,21 +82,9 @@ LAW_ORDER = ("los", "ilos", "alos", "tlos", "vfilos", "vfalos")
 #: the paper's three comparison paths (usvlos/data/scenarios/*.toml), "paper-style": the
 #: paper gives no geometry
 PAPER_PATHS = ("uturn", "lawnmower", "curve")
-#: colours: the paper's three laws, baselines in blues
-LAW_COLORS = {"los": "#a6cee3", "ilos": "#6baed6", "alos": "#2171b5",
-              "tlos": "#1b9e77", "vfilos": "#d95f02", "vfalos": "#7570b3"}
-#: line styles that tell the laws apart in print: the baselines dotted and dashed, VFILOS
-#: dashed and drawn on top of a wider solid VFALOS (the two often coincide)
-LAW_STYLES = {
-    "los": dict(color=LAW_COLORS["los"], ls=":", lw=1.2),
-    "ilos": dict(color=LAW_COLORS["ilos"], ls="-.", lw=0.9),
-    "alos": dict(color=LAW_COLORS["alos"], ls=(0, (5, 1.5)), lw=0.9),
-    "tlos": dict(color=LAW_COLORS["tlos"], ls="-", lw=0.9),
-    "vfalos": dict(color=LAW_COLORS["vfalos"], ls="-", lw=1.6),
-    "vfilos": dict(color=LAW_COLORS["vfilos"], ls=(0, (3, 2)), lw=0.9),
-}
-#: the order in which lines are drawn (VFILOS last, dashed over VFALOS)
-_DRAW_ORDER = ("los", "ilos", "alos", "tlos", "vfalos", "vfilos")
+#: each law's colour and line style: the package's palette (:mod:`usvlos.plotting`)
+LAW_COLORS = _plotting.LAW_COLORS
+LAW_STYLES = _plotting.LAW_STYLES
 _BASELINES = ("los", "ilos", "alos")
 #: the settings of notebook 04 and of ``make figures``
 DEFAULT_BUDGET = 256
@@ -109,21 +99,18 @@ NOMINAL_NOISE = SensorNoise(position_std=0.3, heading_std=math.radians(1.0))
 #: the paper's speed law (eq. 30) with a peak of 1.5 m/s, the constant speed of the scenarios
 PAPER_SPEED_LAW = SpeedLaw(u_max=1.0, u_min=0.5, y_max=5.0, chi_max=math.pi / 2,
                            variant="paper")
-_LABEL = {"los": "LOS", "ilos": "ILOS", "alos": "ALOS", "tlos": "TLOS", "vfilos": "VFILOS",
-          "vfalos": "VFALOS"}
 
 
 def _label(name):
-    return _LABEL.get(name, name.upper())
+    return _plotting.law_label(name)
 
 
 def _style(name):
-    return dict(LAW_STYLES.get(name, dict(color="k", ls="-", lw=1.0)))
+    return _plotting.law_style(name)
 
 
 def _ordered(names):
-    names = list(names)
-    return [n for n in _DRAW_ORDER if n in names] + [n for n in names if n not in _DRAW_ORDER]
+    return _plotting.draw_order(names)
 
 
 # ----------------------------------------------------------------------------------------
@@ -587,6 +574,91 @@ def default_tuning(budget=DEFAULT_BUDGET, seed=DEFAULT_SEED, effort_weight=0.01,
                             kappa_arc=KAPPA_ARC_FRACTION * train.path.max_curvature)
     return tune_all(train, spaces, budget=budget, seed=seed,
                     objective=Objective(effort_weight=effort_weight))
+
+
+#: the table of the tuned laws that notebook 04 writes (``USVLOS_WRITE_RESULTS=1``): one row
+#: per law, its objective ``J``, its search coordinates and its parameters (6 significant digits)
+TUNED_PARAMETERS = Path(__file__).resolve().parents[2] / "data" / "results" / "tuned_parameters.csv"
+
+
+def tuned_parameters(file=None):
+    """The parameters found by :func:`default_tuning` (notebook 04), read from ``file``.
+
+    Parameters
+    ----------
+    file : str or Path, optional
+        The table (default :data:`TUNED_PARAMETERS`, written by notebook 04).
+
+    Returns
+    -------
+    dict
+        ``{law name: {parameter: value}}``, the law's own parameters only (not the search's
+        coordinates such as TLOS' ``ratio``, nor ``J``).
+
+    Examples
+    --------
+    >>> p = tuned_parameters()
+    >>> sorted(p) == sorted(LAW_ORDER)
+    True
+    >>> sorted(p["vfalos"])
+    ['beta_max', 'delta', 'gamma', 'k', 'r_min']
+    """
+    file = TUNED_PARAMETERS if file is None else Path(file)
+    if not file.is_file():
+        raise ValueError(f"the tuned gains need {str(file)!r} (written by notebook 04 with "
+                         "USVLOS_WRITE_RESULTS=1), which does not exist; use the nominal gains")
+    table = pd.read_csv(file)
+    if "law" not in table.columns:
+        raise ValueError(f"{str(file)!r} has no column 'law'; it is not a table of tuned laws")
+    out = {}
+    for row in table.to_dict("records"):
+        name = str(row.pop("law")).lower()
+        if name not in LAWS:
+            raise ValueError(f"{str(file)!r}: law={name!r} is not known; choose one of "
+                             f"{sorted(LAWS)}")
+        cls = LAWS[name]
+        known, flags = set(cls.parameter_names()), set(cls.switches())
+        out[name] = {k: (bool(v) if k in flags else float(v))
+                     for k, v in row.items() if k in known and pd.notna(v)}
+    return out
+
+
+def tuned_laws(path, names=None, file=None):
+    """The laws tuned by notebook 04 (:func:`tuned_parameters`) as they run on ``path``.
+
+    These are the laws of the fair comparison: one search of the same budget and objective for
+    every law on :func:`training_scenario`, then TLOS' ``Delta = Delta_min`` rule set to the
+    arcs of ``path`` (:func:`on_arcs`), as :func:`evaluate` does.
+
+    Parameters
+    ----------
+    path : path of :mod:`usvlos.paths`
+        The path the laws will follow (TLOS' arc threshold depends on it).
+    names : sequence of str, optional
+        The laws wanted (default: every tuned law); a name that was not tuned is an error.
+    file : str or Path, optional
+        The table (default :data:`TUNED_PARAMETERS`).
+
+    Returns
+    -------
+    dict
+        ``{law name: GuidanceLaw}``.
+
+    Examples
+    --------
+    >>> from usvlos.scenario_files import load_scenario
+    >>> sc, _ = load_scenario("uturn")
+    >>> laws = tuned_laws(sc.path, ["tlos", "vfalos"])
+    >>> print(f"{laws['tlos'].kappa_arc:.3f} 1/m = 0.5 / (10 m turn radius)")
+    0.050 1/m = 0.5 / (10 m turn radius)
+    """
+    params = tuned_parameters(file)
+    names = list(params) if names is None else [str(n).lower() for n in names]
+    missing = [n for n in names if n not in params]
+    if missing:
+        raise ValueError(f"law {missing[0]!r} has no tuned gains; the tuned laws are "
+                         f"{sorted(params)}")
+    return {n: on_arcs(make_law(n, **params[n]), path) for n in names}
 
 
 # ----------------------------------------------------------------------------------------
@@ -1055,6 +1127,76 @@ def paths_figure(results, table=None, laws=("tlos", "vfilos", "vfalos"), metric=
                 ax.set_title(title)
                 if j == 0:
                     ax.set_ylabel(f"{pname}\nnorth x [m]")
+    return fig
+
+
+def arc_window(path, margin=3.0, fraction=0.5, ds=0.25):
+    """The plan-view box around the tightest arc of ``path``: ``(east_lo, east_hi, north_lo,
+    north_hi)``, m.
+
+    The arc is the stretch around the sample of largest ``|kappa|`` where ``|kappa|`` stays at
+    or above ``fraction`` times that largest value; the box holds it with ``margin`` m around.
+
+    Examples
+    --------
+    >>> from usvlos.scenario_files import load_scenario
+    >>> sc, _ = load_scenario("uturn")          # a 180 deg arc of r = 10 m from (50, 0)
+    >>> print(np.round(arc_window(sc.path, margin=0.0), 2))     # sampled every 0.25 m
+    [ 0. 20. 50. 60.]
+    """
+    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
+        raise ValueError(f"margin={margin!r} must be a finite number of m >= 0")
+    if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
+        raise ValueError(f"fraction={fraction!r} must be a number in (0, 1]")
+    d = path.sample(ds)
+    k = np.abs(d["kappa"].to_numpy())
+    if not k.max() > 0:
+        raise ValueError("path has no arc (its curvature is 0 everywhere)")
+    i = int(np.argmax(k))
+    on = k >= fraction * k[i] * (1.0 - 1e-9)
+    j0, j1 = i, i
+    while j0 > 0 and on[j0 - 1]:
+        j0 -= 1
+    while j1 < k.size - 1 and on[j1 + 1]:
+        j1 += 1
+    x, y = d["x"].to_numpy()[j0:j1 + 1], d["y"].to_numpy()[j0:j1 + 1]
+    return (float(y.min() - margin), float(y.max() + margin), float(x.min() - margin),
+            float(x.max() + margin))
+
+
+def arc_figure(results, laws=("tlos", "vfilos", "vfalos"), margin=3.0):
+    """Zoomed plan views of each path's tightest arc (:func:`arc_window`), the laws together
+    in their palette styles, so that errors of tenths of a metre on the arcs show.
+
+    Parameters
+    ----------
+    results : dict
+        ``{path name: {law name: Result}}`` (from :func:`evaluate`).
+    laws : sequence of str
+    margin : float
+        Space around the arc, m.
+    """
+    from usvlos import plotting
+    from usvlos.plotting import DOUBLE, style
+    plt = _plt()
+    names = list(results)
+    with style():
+        fig, axes = plt.subplots(1, len(names), figsize=(DOUBLE, 2.6), squeeze=False,
+                                 layout="constrained")
+        for ax, pname in zip(axes[0], names):
+            runs = results[pname]
+            path = next(iter(runs.values())).scenario.path
+            plotting.plot_path(path, ax=ax, ds=0.1)
+            for law in _ordered([n for n in laws if n in runs]):
+                plotting.plot_trajectory(runs[law], ax=ax, path=False, label=_label(law),
+                                         **_style(law))
+            e0, e1, n0, n1 = arc_window(path, margin=margin)
+            ax.set_aspect("equal", adjustable="box")
+            ax.set_xlim(e0, e1)
+            ax.set_ylim(n0, n1)
+            r = 1.0 / float(np.abs(path.sample(0.25)["kappa"]).max())
+            ax.set_title(f"{pname}: arc of r = {r:.1f} m")
+        _law_legend(fig, axes[0, 0])
     return fig
 
 

@@ -357,3 +357,18 @@ def test_lake_study_keeps_metrics_and_bands_of_the_same_runs():
     assert patch.get_xy().shape[0] == 2 * len(st.bands["los"]) + 1   # closed band polygon
     rms = st.summary.set_index(["law", "metric"]).loc[("vfalos", "rms_ye"), "mean"]
     assert f"{rms:.2f} m" in fig.axes[1].get_title()
+
+
+def test_tuned_parameters_table_is_the_output_of_the_tuning():
+    # the command line's default gains (--gains tuned) are read from this table: it must be
+    # what default_tuning() finds now (notebook 04 writes it, to 6 significant digits)
+    tuned = cmp.default_tuning()
+    table = cmp.tuned_parameters()
+    assert set(table) == set(tuned)
+    for name, params in table.items():
+        assert params.keys() <= tuned[name].params.keys()
+        for k, v in params.items():
+            assert v == pytest.approx(tuned[name].params[k], rel=5.01e-6, abs=1e-12), (name, k)
+    J = pd.read_csv(cmp.TUNED_PARAMETERS).set_index("law")["J"]
+    for name, tr in tuned.items():
+        assert J[name] == pytest.approx(tr.J, rel=5.01e-6)

@@ -11,6 +11,8 @@ falls as the feed-forward grows, the vessel's top speed is its thrust against it
 import contextlib
 import io
 import re
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -94,12 +96,43 @@ def test_the_own_law_section_has_its_two_blocks_with_their_outputs():
     assert "Vessel3DOF(" in own[1][1]
 
 
+def _untracked():
+    """The repository's untracked files (ignored ones included: a store under data/sweeps/
+    is ignored by git, and still a file left behind), or None without git."""
+    if shutil.which("git") is None:
+        return None
+    p = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", "--ignored"],
+                       cwd=README.parent, capture_output=True, text=True)
+    if p.returncode != 0:
+        return None
+    return {ln[3:] for ln in p.stdout.splitlines() if ln[:2] in ("??", "!!")
+            and "__pycache__" not in ln and not ln[3:].startswith(".venv")}
+
+
 @pytest.mark.parametrize("name, src, expected, own", BLOCKS, ids=[b[0] for b in BLOCKS])
-def test_readme_block_runs_and_prints_what_the_readme_shows(name, src, expected, own):
+def test_readme_block_runs_and_prints_what_the_readme_shows(name, src, expected, own, tmp_path,
+                                                            monkeypatch):
+    # from a folder that is not the repository's, and leaving no file in the repository
+    before = _untracked()
+    monkeypatch.chdir(tmp_path)
     printed, _ = _exec(name, src)
     assert printed.strip(), f"{name} prints nothing to check"
     if expected is not None:
         assert printed == expected, f"{name} printed:\n{printed}\nthe README shows:\n{expected}"
+    after = _untracked()
+    assert after == before, f"{name} left files in the repository: {sorted(after - before)}"
+
+
+def test_the_sweep_example_runs_and_seeds_only_the_noisy_sweep():
+    name, src, _, _ = next(b for b in BLOCKS if "ul.sweep(" in b[1])
+    _, ns = _exec(name, src)
+    table, seeded = ns["table"], ns["seeded"]
+    # no noise: one run per grid point, and each gives its own numbers
+    assert len(table) == 9 and table["rms_ye"].nunique() == 9
+    # with noise each seed is its own realisation: 4 distinct results per k
+    assert len(seeded) == 12
+    assert (seeded.groupby("k")["rms_ye"].nunique() == 4).all()
+    assert not str(ns["folder"]).startswith(str(README.parent))
 
 
 def _numbers(line):

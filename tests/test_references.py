@@ -42,9 +42,7 @@ FILE_SUFFIXES = ("md", "rst", "txt", "csv", "json", "ipynb", "py", "toml", "cfg"
 
 #: paths that the repository names as *outputs* (where an example or a command writes), not
 #: as documents it cites; each must still be named somewhere (see the test below)
-WRITTEN = {
-    "data/sweeps/example.csv": "README: the resumable store of the sweep example",
-}
+WRITTEN = {}
 
 
 def _tracked():

@@ -4,9 +4,9 @@ view that follows the first vessel, and the cross-track error growing below it.
 The frames are 1280 x 720 pixels by default. Everything that does not move (the path, the axes,
 the title with each law's gains and the current, the legend) is drawn once; each frame then
 restores that background and draws only the moving artists (blitting). On the 2-core reference
-machine, busy with other work, a frame of the three-law U-turn took 18 ms of CPU for MP4 (and
-19 ms more in the ffmpeg process) and 32 ms for GIF (``benchmarks/bench_animation.py``,
-2026-12-18). MP4 (H.264)
+machine a frame of the three-law U-turn took 17-18 ms of CPU for MP4 (and 19 ms more in the
+ffmpeg process) and 31-32 ms for GIF, best of 2 and 3 runs in a busy and a quieter spell
+(``benchmarks/bench_animation.py``, 2026-12-18). MP4 (H.264)
 is written through an ffmpeg (the one the optional ``imageio-ffmpeg`` package ships, or one on
 the PATH), GIF through Pillow, one frame at a time (the memory does not grow with the frames).
 """

@@ -10,7 +10,9 @@ import usvlos
 
 ROOT = Path(usvlos.__file__).resolve().parent
 #: the one allowed import of usvlos.paper from outside it: (importing module, function)
-ALLOWED_PAPER_IMPORTS = {("usvlos.cli", "_cmd_figures")}
+#: the command line's figures command, and its --gains tuned (the laws of the fair comparison,
+#: usvlos.paper.comparison.tuned_laws: the output of the paper's experiment)
+ALLOWED_PAPER_IMPORTS = {("usvlos.cli", "_cmd_figures"), ("usvlos.cli", "_base_law")}
 
 
 def module_name(path):

@@ -65,7 +65,8 @@ def test_cache_info_and_clear_on_the_command_line(monkeypatch, tmp_path, capsys)
 
 def _uncached(monkeypatch, law_cls):
     """Make ``law_cls``'s step compile again, as for a law declared in a notebook."""
-    monkeypatch.delitem(_engine._STEPS, law_cls, raising=False)
+    for key in [k for k in _engine._STEPS if k[0] is law_cls]:      # (law, fingerprint)
+        monkeypatch.delitem(_engine._STEPS, key)
     for key in [k for k in _engine._ENGINES if k[0] is law_cls]:
         monkeypatch.delitem(_engine._ENGINES, key)
     real = _engine._module_file

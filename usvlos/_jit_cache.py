@@ -4,7 +4,8 @@ numba invalidates a cached function only when *its own* source file changes, not
 function it calls (and compiled into it) changes in another module: after an edit of, say,
 ``paths.py``, the cached simulation loop of ``simulate.py`` would silently keep the old
 projection. So the cache lives in a folder named after a hash of every module that holds
-kernels: any edit of one of them starts a fresh cache (one compilation, about 10 s).
+kernels: any edit of one of them starts a fresh cache (every loop compiles again once; the
+times are measured by benchmarks/bench_first_run.py).
 A ``NUMBA_CACHE_DIR`` set by the user is respected when it can be written.
 
 Whose code runs: the generated simulation loops are imported from the cache folder, so it

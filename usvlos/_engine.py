@@ -206,6 +206,9 @@ def law_step(law_cls):
     name = f"usvlos_law_{law_cls.__name__.lower()}_{h.hexdigest()[:20]}"
     if not cache or not (_jit_cache.generated_folder() / f"{name}.py").is_file():
         _cache_admin.announce(f"the guidance law {law_cls.__qualname__}", "law")
+    if numba.config.DISABLE_JIT:          # plain Python, to debug a law: no cfunc, no address
+        step = _STEPS[(law_cls, fp)] = _python_step(law_cls, name, src)
+        return step
     try:
         mod = _load(name, src, cache, _LAW=law_cls)
     except Exception as e:               # numba's typing and lowering errors
@@ -214,6 +217,26 @@ def law_step(law_cls):
         raise
     step = _STEPS[(law_cls, fp)] = mod.law_step
     return step
+
+
+class _PythonStep:
+    """A law step run as plain Python (``NUMBA_DISABLE_JIT=1``): its ``address`` is its key
+    in :data:`usvlos._loop.PY_STEPS`, where the loop looks it up."""
+
+    cache_hits = 0
+
+    def __init__(self, fn):
+        self.address = len(_loop.PY_STEPS) + 1
+        _loop.PY_STEPS[self.address] = fn
+
+
+def _python_step(law_cls, name, src):
+    """The generated law step as a plain function over numpy arrays (the same source, its
+    ``carray`` views of the pointers made plain names of the arrays)."""
+    src = src.replace('@numba.cfunc(LAW_STEP_SIGNATURE, cache=CACHE, error_model="numpy")\n', "")
+    src = re.sub(r"(\w+) = carray\((\w+), \(.*\)\)", r"\1 = \2", src)
+    mod = _load(name + "_python", src, False, _LAW=law_cls)
+    return _PythonStep(mod.law_step)
 
 
 _LOOPS = {}
@@ -251,7 +274,8 @@ class Engine:
         self.step = law_step(law_cls)
         self.loop = vessel_loop(vessel_cls) if loop is None else loop
         self.n_states = len(law_cls.states)
-        self._announce = not self.loop.run_serial.signatures and not _loop_is_cached(self.loop)
+        self._announce = (not numba.config.DISABLE_JIT and not self.loop.run_serial.signatures
+                          and not _loop_is_cached(self.loop))
         self.run_serial = _Entry(self)
 
     def cache_hits(self):

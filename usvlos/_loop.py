@@ -57,7 +57,7 @@ from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES
 from usvlos.paths import _point_at, _project_global, _project_window, _ssa1
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "HELD", "CARRIED", "BLOCK", "STOP_EVERY",
-           "N_INPUTS", "LAW_STEP_SIGNATURE", "bind"]
+           "N_INPUTS", "LAW_STEP_SIGNATURE", "PY_STEPS", "bind"]
 
 #: the quantities the loop can log, in kernel order (each law adds its states after them)
 COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "y_e", "e_v",
@@ -112,6 +112,17 @@ R_bad = 24 + len(HELD)
 N_ROWS = 25 + len(HELD)
 
 
+#: the law steps as plain Python functions, by key, when numba's JIT is disabled
+#: (``NUMBA_DISABLE_JIT=1``, to step through a law with a debugger): the loop then runs as
+#: Python and calls a law step by its key in this table instead of through an address
+PY_STEPS = {}
+
+
+def _call_law_python(address, params, states, inputs, out):
+    """The plain-Python form of :func:`_call_law` (``NUMBA_DISABLE_JIT=1``)."""
+    PY_STEPS[address](params, states, inputs, out)
+
+
 @intrinsic
 def _call_law(typingctx, address, params, states, inputs, out):
     """Call the law step at ``address`` (an int64) on the data of four float64 arrays."""
@@ -127,6 +138,10 @@ def _call_law(typingctx, address, params, states, inputs, out):
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+if numba.config.DISABLE_JIT:
+    _call_law = _call_law_python      # noqa: F811 (the loop runs as Python: no address to call)
 
 
 # The vessel's kernels, bound by :func:`bind` (these placeholders are never compiled).

@@ -68,8 +68,21 @@ def test_a_silent_executor_times_out_with_a_message():
     assert time.perf_counter() - t0 < 30.0
 
 
+def test_a_silent_executor_times_out_by_default(monkeypatch):
+    """Without timeout=, a dead cluster still ends: the default wait is the larger of
+    EXECUTOR_TIMEOUT_FLOOR and fifty times a chunk's estimated time."""
+    assert sw._executor_timeout(None, 10, 1001) == sw.EXECUTOR_TIMEOUT_FLOOR
+    big = sw._executor_timeout(None, 10_000, 100_001)
+    assert big == pytest.approx(50 * 10_000 * 100_001 * sw._RUN_STEP_SECONDS)
+    assert big > sw.EXECUTOR_TIMEOUT_FLOOR
+    assert sw._executor_timeout(float("inf"), 10, 1001) is None      # as long as it takes
+    monkeypatch.setattr(sw, "EXECUTOR_TIMEOUT_FLOOR", 0.5)
+    with pytest.raises(sw.SweepError, match=r"no chunk completed in timeout=0\.5 s"):
+        sw.sweep(SC, "los", GRID, executor=Silent(), chunk_size=1, progress=False)
+
+
 @pytest.mark.parametrize("timeout", [0, -1.0, float("nan"), "5", True])
 def test_a_bad_timeout_is_refused(timeout):
-    with pytest.raises(ValueError, match=r"timeout=.* must be None or a finite number of "
-                                         r"seconds > 0"):
+    with pytest.raises(ValueError, match=r"timeout=.* must be None, a number of seconds > 0 "
+                                         r"or math.inf"):
         sw.sweep(SC, "los", GRID, executor=Silent(), timeout=timeout, progress=False)

@@ -126,7 +126,8 @@ try:                                     # POSIX record locks; not on Windows
 except ImportError:                      # pragma: no cover
     fcntl = None
 
-__all__ = ["sweep", "default_chunk_size", "SweepError", "STORE_FORMAT"]
+__all__ = ["sweep", "default_chunk_size", "SweepError", "STORE_FORMAT",
+           "EXECUTOR_TIMEOUT_FLOOR"]
 
 #: name and version of the store layout, written into every store's metadata and manifest
 STORE_FORMAT = ("usvlos.sweep.csv", 2)
@@ -152,6 +153,17 @@ _RUN_STEP_SECONDS = RUN_STEP_SECONDS  # s per run-step, in this process on the 2
 _LARGE_SWEEP_SECONDS = 600.0  # warn before a sweep estimated to take longer than this
 _CALIBRATION_STEPS = 200_000  # run-steps timed to estimate a large sweep (~0.1 s)
 _SCREEN_MARGIN = 4            # calibrate from a quarter of the threshold (at the cost above)
+
+
+#: with an executor, the shortest default wait for the next chunk, s (see ``sweep(timeout=)``)
+EXECUTOR_TIMEOUT_FLOOR = 900.0
+
+
+def _executor_timeout(timeout, chunk_runs, steps):
+    """The wait for the next chunk on an executor (None for ``cf.wait``: no limit)."""
+    if timeout is None:
+        return max(EXECUTOR_TIMEOUT_FLOOR, 50.0 * chunk_runs * steps * _RUN_STEP_SECONDS)
+    return None if math.isinf(timeout) else float(timeout)
 
 
 class SweepError(RuntimeError):
@@ -1177,7 +1189,10 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     timeout : float, optional
         With an executor: seconds to wait for the next chunk to complete before the sweep
         stops with a :class:`SweepError` (a cluster whose workers died without a word, a
-        dask worker without a nanny); None: wait as long as it takes.
+        dask worker without a nanny). None (default): the larger of
+        :data:`EXECUTOR_TIMEOUT_FLOOR` (a worker's first compilation fits in it) and fifty
+        times a chunk's time at the documented cost per run-step; ``math.inf``: wait as long
+        as it takes.
     progress : bool
         Show a progress bar (runs/s, time left) on stderr.
     chunk_size : int, optional
@@ -1262,8 +1277,9 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
         raise ValueError(f"chunk_size={chunk_size!r} must be None or an integer >= 1 (runs)")
     if timeout is not None and (isinstance(timeout, (bool, np.bool_))
                                 or not isinstance(timeout, numbers.Real)
-                                or not math.isfinite(timeout) or timeout <= 0):
-        raise ValueError(f"timeout={timeout!r} must be None or a finite number of seconds > 0")
+                                or math.isnan(timeout) or timeout <= 0):
+        raise ValueError(f"timeout={timeout!r} must be None, a number of seconds > 0 or "
+                         "math.inf")
     if store is not None:
         _check_store_path(store)
     columns = ("run",) + names + ("seed",) + tuple(METRICS)
@@ -1283,6 +1299,8 @@ def sweep(scenario, law="vfalos", grid=None, *, seeds=None, store=None, executor
     else:
         st = _CsvStore(store, description, description_text, columns, n_runs)
         size = st.open(requested, default)
+    if executor is not None:
+        timeout = _executor_timeout(timeout, size, scenario.nsteps + 1)
     try:
         n_chunks = -(-n_runs // size)
         done = st.done

@@ -27,6 +27,7 @@ import argparse
 import functools
 import inspect
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -858,6 +859,27 @@ def _cell(text):
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def _slug(heading):
+    """The anchor of a Markdown heading, as GitHub and MyST make it: lower case, spaces to
+    hyphens, other punctuation dropped (``'2. V along the nominal system'`` ->
+    ``'2-v-along-the-nominal-system'``)."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower().replace(" ", "-"))
+
+
+_CITED = re.compile(r"(notebooks/[\w.-]+\.ipynb)(?:, section '([^']+)')?|(figures/[\w.-]+\.(?:pdf|png))")
+
+
+def _linked(where):
+    """``where`` with each notebook section and figure it names as a Markdown link (to the
+    section's anchor), for the README and the documentation site."""
+    def link(m):
+        if m.group(3):
+            return f"[{m.group(3)}]({m.group(3)})"
+        target = m.group(1) + (f"#{_slug(m.group(2))}" if m.group(2) else "")
+        return f"[{m.group(0)}]({target})"
+    return _CITED.sub(link, str(where))
+
+
 def render_markdown(table, columns=COLUMNS, start=START, end=END):
     """The table as Markdown, between the marker lines ``start`` and ``end`` (default
     :data:`START` and :data:`END`), the columns ``columns`` (default :data:`COLUMNS`).
@@ -881,7 +903,8 @@ def render_markdown(table, columns=COLUMNS, start=START, end=END):
         raise ValueError(f"verdicts {bad} are not among {VERDICTS}")
     lines = [start, "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for r in table.to_dict("records"):
-        cells = [f"**{_cell(r[c])}**" if c == "verdict" else _cell(r[c]) for c in columns]
+        cells = [f"**{_cell(r[c])}**" if c == "verdict" else
+                 _linked(_cell(r[c])) if c == "where" else _cell(r[c]) for c in columns]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append(end)
     return "\n".join(lines)

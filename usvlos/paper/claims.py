@@ -869,13 +869,33 @@ def _slug(heading):
 _CITED = re.compile(r"(notebooks/[\w.-]+\.ipynb)(?:, section '([^']+)')?|(figures/[\w.-]+\.(?:pdf|png))")
 
 
+@functools.lru_cache(maxsize=32)
+def _headings(notebook):
+    """The Markdown headings of a tracked notebook (none when it is not there)."""
+    import json
+    f = RESULTS.parents[1] / notebook
+    if not f.is_file():
+        return ()
+    cells = json.loads(f.read_text(encoding="utf-8"))["cells"]
+    return tuple(line.lstrip("#").strip() for c in cells if c["cell_type"] == "markdown"
+                 for line in "".join(c["source"]).splitlines() if line.startswith("#"))
+
+
+def _anchor(notebook, section):
+    """The anchor of the heading of ``notebook`` that ``section`` cites (its full text when
+    the citation gives only its start)."""
+    full = next((h for h in _headings(notebook) if h == section), None) or next(
+        (h for h in _headings(notebook) if h.startswith(section)), section)
+    return _slug(full)
+
+
 def _linked(where):
     """``where`` with each notebook section and figure it names as a Markdown link (to the
     section's anchor), for the README and the documentation site."""
     def link(m):
         if m.group(3):
             return f"[{m.group(3)}]({m.group(3)})"
-        target = m.group(1) + (f"#{_slug(m.group(2))}" if m.group(2) else "")
+        target = m.group(1) + (f"#{_anchor(m.group(1), m.group(2))}" if m.group(2) else "")
         return f"[{m.group(0)}]({target})"
     return _CITED.sub(link, str(where))
 

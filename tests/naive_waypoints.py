@@ -1,7 +1,7 @@
 """Plain-Python transcriptions of the waypoint guidance of Fossen's MSS, for tests.
 
-The slow, readable reference that a compiled waypoint mode is checked against (as
-``tests/naive.py`` is in stumpy): the leg switching, ALOS and ILOS updates of MSS's
+The slow, readable reference that a compiled waypoint mode is checked against (as the
+naive module of stumpy is for its kernels): the leg switching, ALOS and ILOS updates of MSS's
 ``GNC/ALOSpsi.m`` and ``GNC/ILOSpsi.m`` and the discretised LOS observer of
 ``GNC/LOSobserver.m``, written from their equations, one call per guidance sample.
 What the MSS functions do, and these too:

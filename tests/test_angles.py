@@ -29,7 +29,7 @@ end = [50, 0]
     (lambda: ul.Current(0.3, np.array([0.5, 3000.0])), r"direction=3000\.0 rad"),
     (lambda: ul.Current(0.3, -60.0), r"direction=-60\.0 rad"),
     (lambda: ul.Current(0.3, 0.5, direction_std=20.0), r"direction_std=20\.0 rad"),
-    (lambda: ul.Current.from_table([0, 10], [0.1, 0.2], [0.0, 90.0]), r"direction=90\.0 rad"),
+    (lambda: ul.Current.from_table([0, 10], [0.1, 0.2], [0.0, 90.0]), r"direction jumps from 0\.0 to 90\.0 rad"),
     (lambda: ul.Scenario(ul.vessels.Kinematic(), LINE, initial=dict(psi=90.0)),
      r"initial\['psi'\]=90\.0 rad is outside .* or psi_deg = 90\.0 in a scenario file"),
 ])
@@ -64,3 +64,14 @@ def test_scenario_files_and_the_command_line_refuse_them(tmp_path, capsys, table
     code = cli.main(["simulate", str(path), "--law", "los"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and match in err, err
+
+
+def test_a_rotating_current_table_may_wind_past_two_pi():
+    """A time history of directions is unwrapped (it is interpolated): three turns of a
+    rotating current are accepted, a first value or a jump that looks like degrees is not."""
+    t = np.linspace(0.0, 900.0, 301)
+    c = ul.Current.from_table(t, np.full(t.size, 0.3), np.linspace(0.0, 6 * np.pi, t.size))
+    v = c.sample(np.zeros(1), np.array([150.0, 450.0]), 1)[0]
+    np.testing.assert_allclose(v[:, 0], [-0.3, -0.3], atol=1e-9)     # half a turn, 1.5 turns
+    with pytest.raises(ValueError, match=r"direction=30\.0 rad is outside"):
+        ul.Current.from_table([0, 10], [0.1, 0.2], [30.0, 31.0])

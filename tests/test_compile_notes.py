@@ -100,7 +100,8 @@ def test_a_law_that_compiles_is_announced_through_logging(monkeypatch, caplog):
 @pytest.mark.parametrize("quiet", [False, True])
 def test_the_command_line_says_what_it_compiles_unless_quiet(monkeypatch, capsys, quiet):
     _uncached(monkeypatch, ul.guidance.LOS)
-    argv = ["simulate", "uturn", "--law", "los", "--duration", "2"] + (["--quiet"] * quiet)
+    argv = ["simulate", "uturn", "--law", "los", "--duration", "2", "--t-start", "0"] + (
+        ["--quiet"] * quiet)
     assert cli.main(argv) == 0
     err = capsys.readouterr().err
     note = "usvlos: compiling the guidance law LOS (about 1-3 s"

@@ -9,7 +9,7 @@ import numbers
 import numpy as np
 
 __all__ = ["as_real_array", "check_finite", "check_positive", "check_nonnegative", "check_range", "as_batch",
-           "check_angle"]
+           "check_angle", "check_angle_history"]
 
 
 def _show(value):
@@ -149,6 +149,35 @@ def check_angle(name, value, deg_key=None):
         raise ValueError(f"{name}={v!r} rad is outside [-2 pi, 2 pi]; it looks like degrees: "
                          f"give np.deg2rad({v!r}) in Python, or {key} = {v!r} in a scenario "
                          "file")
+    return a
+
+
+def check_angle_history(name, value, deg_key=None):
+    """Raise ValueError unless ``value`` (radians, a time history) starts within
+    [-2 pi, 2 pi] and moves by less than pi between samples: a rotating current winds past
+    2 pi (unwrapped, as it should be interpolated), while a history in degrees starts past
+    2 pi or jumps by more than pi; the message suggests the ``_deg`` spelling.
+
+    Examples
+    --------
+    >>> a = check_angle_history("direction", np.linspace(0.0, 6 * np.pi, 301))   # 3 turns
+    >>> check_angle_history("direction", [0.0, 30.0, 60.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: direction jumps from 0.0 to 30.0 rad between two samples (more than pi); it looks like degrees: give np.deg2rad([...]) in Python, or direction_deg in a scenario file
+    """
+    a = check_finite(name, value)
+    if a.ndim != 1 or a.size == 0:
+        return a
+    check_angle(name, a[0], deg_key)
+    step = np.abs(np.diff(a))
+    big = np.flatnonzero(step >= math.pi)
+    if big.size:
+        j = int(big[0])
+        key = deg_key or f"{name}_deg"
+        raise ValueError(f"{name} jumps from {float(a[j])!r} to {float(a[j + 1])!r} rad between "
+                         "two samples (more than pi); it looks like degrees: give "
+                         f"np.deg2rad([...]) in Python, or {key} in a scenario file")
     return a
 
 

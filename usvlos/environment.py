@@ -19,6 +19,7 @@ from usvlos._validate import (
     as_batch,
     as_real_array,
     check_angle,
+    check_angle_history,
     check_finite,
     check_nonnegative,
     check_positive,
@@ -138,7 +139,7 @@ class Current:
         """
         t = check_finite("t", t)
         sp = check_nonnegative("speed", speed)
-        di = check_angle("direction", direction)
+        di = check_angle_history("direction", direction)
         if t.ndim != 1 or t.size < 2 or sp.shape != t.shape or di.shape != t.shape:
             raise ValueError(f"t, speed and direction must be 1-D of one length >= 2, got "
                              f"shapes {t.shape}, {sp.shape}, {di.shape}")

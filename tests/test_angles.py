@@ -29,7 +29,7 @@ end = [50, 0]
     (lambda: ul.Current(0.3, np.array([0.5, 3000.0])), r"direction=3000\.0 rad"),
     (lambda: ul.Current(0.3, -60.0), r"direction=-60\.0 rad"),
     (lambda: ul.Current(0.3, 0.5, direction_std=20.0), r"direction_std=20\.0 rad"),
-    (lambda: ul.Current.from_table([0, 10], [0.1, 0.2], [0.0, 90.0]), r"direction jumps from 0\.0 to 90\.0 rad"),
+    (lambda: ul.Current.from_table([0, 10], [0.1, 0.2], [0.0, 90.0]), r"direction leaps from 0\.0 to 90\.0 rad"),
     (lambda: ul.Scenario(ul.vessels.Kinematic(), LINE, initial=dict(psi=90.0)),
      r"initial\['psi'\]=90\.0 rad is outside .* or psi_deg = 90\.0 in a scenario file"),
 ])
@@ -75,3 +75,5 @@ def test_a_rotating_current_table_may_wind_past_two_pi():
     np.testing.assert_allclose(v[:, 0], [-0.3, -0.3], atol=1e-9)     # half a turn, 1.5 turns
     with pytest.raises(ValueError, match=r"direction=30\.0 rad is outside"):
         ul.Current.from_table([0, 10], [0.1, 0.2], [30.0, 31.0])
+    step = ul.Current.from_table([0, 10, 20], [0.3] * 3, [np.pi / 2, np.pi / 2, -np.pi / 2])
+    assert step.sample(np.zeros(1), np.array([20.0]), 1)[0, 0, 1] == pytest.approx(-0.3)

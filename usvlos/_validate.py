@@ -153,30 +153,33 @@ def check_angle(name, value, deg_key=None):
 
 
 def check_angle_history(name, value, deg_key=None):
-    """Raise ValueError unless ``value`` (radians, a time history) starts within
-    [-2 pi, 2 pi] and moves by less than pi between samples: a rotating current winds past
-    2 pi (unwrapped, as it should be interpolated), while a history in degrees starts past
-    2 pi or jumps by more than pi; the message suggests the ``_deg`` spelling.
+    """Raise ValueError unless ``value`` (radians, a time history) looks like radians: it
+    starts within [-2 pi, 2 pi], and a sample outside that range is reached from the one
+    before by less than pi. A rotating current winds past 2 pi in small steps, a current may
+    step to any direction within [-2 pi, 2 pi], while a history in degrees starts past 2 pi
+    or leaps there; the message suggests the ``_deg`` spelling.
 
     Examples
     --------
     >>> a = check_angle_history("direction", np.linspace(0.0, 6 * np.pi, 301))   # 3 turns
+    >>> a = check_angle_history("direction", [np.pi / 2, -np.pi / 2])             # a step
     >>> check_angle_history("direction", [0.0, 30.0, 60.0])
     Traceback (most recent call last):
     ...
-    ValueError: direction jumps from 0.0 to 30.0 rad between two samples (more than pi); it looks like degrees: give np.deg2rad([...]) in Python, or direction_deg in a scenario file
+    ValueError: direction leaps from 0.0 to 30.0 rad between two samples, outside [-2 pi, 2 pi]; it looks like degrees: give np.deg2rad([...]) in Python, or direction_deg in a scenario file
     """
     a = check_finite(name, value)
     if a.ndim != 1 or a.size == 0:
         return a
     check_angle(name, a[0], deg_key)
-    step = np.abs(np.diff(a))
-    big = np.flatnonzero(step >= math.pi)
-    if big.size:
-        j = int(big[0])
+    outside = np.abs(a[1:]) > 2.0 * math.pi
+    leap = np.abs(np.diff(a)) >= math.pi
+    bad = np.flatnonzero(outside & leap)
+    if bad.size:
+        j = int(bad[0])
         key = deg_key or f"{name}_deg"
-        raise ValueError(f"{name} jumps from {float(a[j])!r} to {float(a[j + 1])!r} rad between "
-                         "two samples (more than pi); it looks like degrees: give "
+        raise ValueError(f"{name} leaps from {float(a[j])!r} to {float(a[j + 1])!r} rad between "
+                         "two samples, outside [-2 pi, 2 pi]; it looks like degrees: give "
                          f"np.deg2rad([...]) in Python, or {key} in a scenario file")
     return a
 

@@ -50,7 +50,7 @@ __all__ = [
     "accuracy_straight", "FAMILY_ROWS", "family_runs", "family_comparison",
     "family_comparisons", "family_differences",
     "family_figure", "rejection_periodic", "rejection_steps", "rejection_strong",
-    "lake", "CLAIMS", "claims_table", "render_markdown", "replace_block", "main",
+    "lake", "CLAIMS", "claims_table", "render_markdown", "replace_block", "table_main", "main",
 ]
 
 #: the allowed verdicts: those of a single setup, and the words of a family row
@@ -956,23 +956,32 @@ def replace_block(text, block, start=START, end=END, heading=HEADING):
     return head + block + tail
 
 
-def main(argv=None):
-    """``python -m usvlos.paper.claims [--readme README.md] [--csv PATH]``."""
-    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.claims", description=__doc__)
-    ap.add_argument("--readme", type=Path, help="README whose claims block is rewritten")
+def table_main(argv, prog, what, compute, render, replace):
+    """The command line of a README table (claims here, regimes in
+    :mod:`usvlos.paper.regimes`): ``--readme`` rewrites its block, ``--csv`` writes the table,
+    ``--from-csv`` renders a CSV instead of computing (``compute()``)."""
+    ap = argparse.ArgumentParser(prog=prog, description=f"Compute the {what} table, write it "
+                                 "as CSV and rewrite the README's block.")
+    ap.add_argument("--readme", type=Path, help=f"README whose {what} block is rewritten")
     ap.add_argument("--csv", type=Path, help="where to write the table as CSV")
     ap.add_argument("--from-csv", type=Path,
                     help="render this CSV instead of computing the table")
     args = ap.parse_args(argv)
     table = (pd.read_csv(args.from_csv, dtype=str, keep_default_na=False)
-             if args.from_csv else claims_table())
+             if args.from_csv else compute())
     if args.csv:
         table.to_csv(args.csv, index=False)
     if args.readme:
-        args.readme.write_text(replace_block(args.readme.read_text(), render_markdown(table)))
+        args.readme.write_text(replace(args.readme.read_text(), render(table)))
     if not (args.csv or args.readme):
-        print(render_markdown(table))
+        print(render(table))
     return 0
+
+
+def main(argv=None):
+    """``python -m usvlos.paper.claims [--readme README.md] [--csv PATH] [--from-csv PATH]``."""
+    return table_main(argv, "python -m usvlos.paper.claims", "claims", claims_table,
+                      render_markdown, replace_block)
 
 
 if __name__ == "__main__":

@@ -68,7 +68,7 @@ __all__ = [
     "LAW_ORDER", "PAPER_PATHS", "LAW_COLORS", "LAW_STYLES", "DEFAULT_BUDGET", "DEFAULT_SEED",
     "DEFAULT_MC_SEEDS", "ENVELOPE_DIRECTIONS_DEG", "ENVELOPE_SPEEDS", "KAPPA_ARC_FRACTION",
     "NOMINAL_NOISE", "PAPER_SPEED_LAW", "envelope_scenario",
-    "Space", "Objective", "TuneResult", "tune", "tune_all", "default_spaces",
+    "Space", "Objective", "TuneResult", "check_search", "tune", "tune_all", "default_spaces",
     "training_scenario", "on_arcs", "laws_of", "noise_at", "autopilot",
     "configure", "default_tuning", "evaluate", "default_evaluation",
     "monte_carlo", "summarize", "MonteCarloStudy", "lake_study", "spread_bands",
@@ -273,6 +273,25 @@ class TuneResult:
         return len(self.table)
 
 
+def check_search(budget, rounds, shrink):
+    """The tuning search's ``budget``, ``rounds`` and ``shrink`` checked (each mistake named);
+    returns ``rounds`` as an int.
+
+    Examples
+    --------
+    >>> check_search(256, 2, 0.25)
+    2
+    """
+    rounds = int(rounds)
+    if rounds < 1:
+        raise ValueError(f"rounds={rounds!r} must be >= 1")
+    if int(budget) < 2 * rounds:
+        raise ValueError(f"budget={budget!r} must be at least 2 per round (rounds={rounds})")
+    if not 0.0 < shrink <= 1.0:
+        raise ValueError(f"shrink={shrink!r} must lie in (0, 1]")
+    return rounds
+
+
 def tune(scenario, space, budget=256, seed=0, objective=None, rounds=2, shrink=0.25):
     """Minimise an objective over a law's parameter space with a batch random search.
 
@@ -314,13 +333,7 @@ def tune(scenario, space, budget=256, seed=0, objective=None, rounds=2, shrink=0
         raise ValueError(f"scenario={scenario!r} must be a usvlos.Scenario")
     if not isinstance(space, Space):
         raise ValueError(f"space={space!r} must be a Space")
-    rounds = int(rounds)
-    if rounds < 1:
-        raise ValueError(f"rounds={rounds!r} must be >= 1")
-    if int(budget) < 2 * rounds:
-        raise ValueError(f"budget={budget!r} must be at least 2 per round (rounds={rounds})")
-    if not 0.0 < shrink <= 1.0:
-        raise ValueError(f"shrink={shrink!r} must lie in (0, 1]")
+    rounds = check_search(budget, rounds, shrink)
     objective = Objective() if objective is None else objective
     budget = int(budget)
     per = [budget // rounds] * rounds

@@ -818,21 +818,10 @@ def main(argv=None):
     """``python -m usvlos.paper.regimes [--readme README.md] [--csv PATH] [--from-csv PATH]``:
     compute the rows (:func:`compute_all`, about a minute warm) or read them from a CSV, write
     the CSV, rewrite the README block."""
-    import argparse
-    ap = argparse.ArgumentParser(prog="python -m usvlos.paper.regimes", description=main.__doc__)
-    ap.add_argument("--readme", type=Path, help="README whose regimes block is rewritten")
-    ap.add_argument("--csv", type=Path, help="where to write the rows as CSV")
-    ap.add_argument("--from-csv", type=Path, help="render this CSV instead of computing")
-    args = ap.parse_args(argv)
-    table = (pd.read_csv(args.from_csv, dtype=str, keep_default_na=False) if args.from_csv
-             else rows_table(claim_rows(compute_all())))
-    if args.csv:
-        table.to_csv(args.csv, index=False)
-    if args.readme:
-        args.readme.write_text(replace_block(args.readme.read_text(), render_markdown(table)))
-    if not (args.csv or args.readme):
-        print(render_markdown(table))
-    return 0
+    from usvlos.paper import claims as _claims
+    return _claims.table_main(argv, "python -m usvlos.paper.regimes", "regimes",
+                              lambda: rows_table(claim_rows(compute_all())), render_markdown,
+                              replace_block)
 
 
 if __name__ == "__main__":

@@ -83,13 +83,7 @@ def tune_family(scenarios, space, budget=256, seed=0, objective=None, rounds=2, 
     """
     if not scenarios:
         raise ValueError("scenarios must hold at least one training scenario")
-    rounds = int(rounds)
-    if rounds < 1:
-        raise ValueError(f"rounds={rounds!r} must be >= 1")
-    if int(budget) < 2 * rounds:
-        raise ValueError(f"budget={budget!r} must be at least 2 per round (rounds={rounds})")
-    if not 0.0 < shrink <= 1.0:
-        raise ValueError(f"shrink={shrink!r} must lie in (0, 1]")
+    rounds = _cmp.check_search(budget, rounds, shrink)
     objective = _cmp.Objective() if objective is None else objective
     budget = int(budget)
     per = [budget // rounds] * rounds

@@ -68,7 +68,7 @@ __all__ = [
     "LAW_ORDER", "PAPER_PATHS", "LAW_COLORS", "LAW_STYLES", "DEFAULT_BUDGET", "DEFAULT_SEED",
     "DEFAULT_MC_SEEDS", "ENVELOPE_DIRECTIONS_DEG", "ENVELOPE_SPEEDS", "KAPPA_ARC_FRACTION",
     "NOMINAL_NOISE", "PAPER_SPEED_LAW", "envelope_scenario",
-    "Space", "Objective", "TuneResult", "check_search", "tune", "tune_all", "default_spaces",
+    "Space", "Objective", "TuneResult", "check_search", "search_result", "tune", "tune_all", "default_spaces",
     "training_scenario", "on_arcs", "laws_of", "noise_at", "autopilot",
     "configure", "default_tuning", "evaluate", "default_evaluation",
     "monte_carlo", "summarize", "MonteCarloStudy", "lake_study", "spread_bands",
@@ -363,16 +363,28 @@ def tune(scenario, space, budget=256, seed=0, objective=None, rounds=2, shrink=0
             best_J, best_u = float(J[i]), u[i].copy()
         elif best_u is None:
             best_u = u[i].copy()
-    U = np.vstack(units)
-    coords = space.scale(U)
+    return search_result(space, units, rnd, Js)
+
+
+def search_result(space, units, rounds, costs, extra=None):
+    """The :class:`TuneResult` of a search: every evaluated point (its unit coordinates
+    ``units``, its round, its cost ``costs``, one array per round) in a table, and the best.
+
+    ``extra`` (``{column: values}``) adds columns before ``J`` (the per-scenario costs of
+    :func:`usvlos.paper.tuning.tune_family`).
+    """
+    coords = space.scale(np.vstack(units))
     params = space.params(coords)
-    table = pd.DataFrame({"eval": np.arange(budget), "round": np.concatenate(rnd)})
+    budget = sum(len(u) for u in units)
+    table = pd.DataFrame({"eval": np.arange(budget), "round": np.concatenate(rounds)})
     for name, v in coords.items():
         table[name] = v
     for name, v in params.items():
         if name not in coords:
             table[name] = np.broadcast_to(np.asarray(v, dtype=float), (budget,))
-    table["J"] = np.concatenate(Js)
+    for name, v in (extra or {}).items():
+        table[name] = v
+    table["J"] = np.concatenate(costs)
     ib = int(np.argmin(table["J"].to_numpy()))
     best_params = {k: float(np.broadcast_to(np.asarray(v, dtype=float), (budget,))[ib])
                    for k, v in params.items()}

@@ -108,24 +108,9 @@ def tune_family(scenarios, space, budget=256, seed=0, objective=None, rounds=2, 
         i = int(np.argmin(J))
         if J[i] < best_J or best_u is None:
             best_J, best_u = float(min(J[i], best_J)), u[i].copy()
-    coords = space.scale(np.vstack(units))
-    params = space.params(coords)
-    table = pd.DataFrame({"eval": np.arange(budget), "round": np.concatenate(rnd)})
-    for name, v in coords.items():
-        table[name] = v
-    for name, v in params.items():
-        if name not in coords:
-            table[name] = np.broadcast_to(np.asarray(v, dtype=float), (budget,))
     each = np.hstack(parts)
-    for j, name in enumerate(scenarios):
-        table[f"J_{name}"] = each[j]
-    table["J"] = np.concatenate(Js)
-    ib = int(np.argmin(table["J"].to_numpy()))
-    best = {k: float(np.broadcast_to(np.asarray(v, dtype=float), (budget,))[ib])
-            for k, v in params.items()}
-    return _cmp.TuneResult(name=str(space.law).lower(), law=make_law(space.law, **best),
-                           params=best, coords={k: float(v[ib]) for k, v in coords.items()},
-                           J=float(table["J"].iloc[ib]), table=table)
+    return _cmp.search_result(space, units, rnd, Js,
+                              extra={f"J_{name}": each[j] for j, name in enumerate(scenarios)})
 
 
 def tune_heldout(budget=256, seed=0, effort_weight=0.01, turn_feedforward=False,

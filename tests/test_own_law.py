@@ -252,7 +252,7 @@ def test_engine_module_layout_is_derived_from_the_declarations():
     load = inspect.getsource(_loop._load)
     assert load.count("W[o") == len(names)
     assert [v for v, kind in _loop.CARRIED if kind == "i"] == ["row", "i_prev", "m_nwin",
-                                                               "m_phase"]
+                                                               "m_phase", "leg", "leg_used"]
     assert src.count(") = _load(W, b)") == 1 and src.count("_store(W, b, ") == 2
     importlib.import_module("usvlos.simulate")
 

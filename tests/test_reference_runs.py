@@ -56,7 +56,10 @@ def test_the_reference_covers_every_builtin_law_both_models_and_both_paths(store
 def test_the_engine_computes_the_stored_numbers(case, stored):
     key = "__".join(case)
     now = _cases().run_case(*case)
-    assert now["columns"].tolist() == stored[f"{key}__columns"].tolist()
+    # every stored column is still logged (columns added since are compared elsewhere)
+    cols, stored_cols = now["columns"].tolist(), stored[f"{key}__columns"].tolist()
+    assert set(stored_cols) <= set(cols)
+    now["log"] = now["log"][:, [cols.index(c) for c in stored_cols], :]
     for what in ("status", "batch_status"):
         np.testing.assert_array_equal(now[what], stored[f"{key}__{what}"], err_msg=what)
     for what in ("log", "metrics", "batch_metrics"):

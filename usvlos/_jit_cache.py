@@ -34,7 +34,8 @@ import numba
 
 _HERE = Path(__file__).resolve().parent
 KERNEL_MODULES = ("vessels.py", "control.py", "paths.py", "maneuvers.py", "_engine.py", "_loop.py",
-                  "_csv.py", "guidance/kernels.py", "guidance/law.py", "guidance/speed.py")
+                  "_csv.py", "guidance/kernels.py", "guidance/law.py", "guidance/speed.py",
+                  "waypoints.py")
 #: of those, the modules without kernels of their own whose definitions the generated loops
 #: compile in (the law-input record, the speed-law constants)
 COMPILED_IN = ("guidance/law.py", "guidance/speed.py")

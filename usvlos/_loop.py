@@ -55,6 +55,7 @@ from usvlos.control import N_CONTROLLER_STATE
 from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
 from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES
 from usvlos.paths import _point_at, _project_global, _project_window, _ssa1
+from usvlos.waypoints import FOLLOW_PROJECTION, leg_geometry, leg_reached, observer_step
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "HELD", "CARRIED", "BLOCK", "STOP_EVERY",
            "N_INPUTS", "LAW_STEP_SIGNATURE", "PY_STEPS", "bind"]
@@ -62,7 +63,7 @@ __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "HELD", "CARRIED", "BLOCK", "STO
 #: the quantities the loop can log, in kernel order (each law adds its states after them)
 COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "n1", "n2", "s", "x_p", "y_p", "y_e", "e_v",
            "gamma_p", "kappa", "psi_d", "chi_d", "U_d", "tau_u", "tau_r", "r_d", "n1_cmd",
-           "n2_cmd", "U", "beta_c")
+           "n2_cmd", "U", "beta_c", "leg", "psi_ref", "r_ff")
 #: the per-run status columns: step at which the path's end was reached (-1: not), step at
 #: which the state became non-finite (-1: never), number of log rows written, step at which
 #: the law returned a non-finite heading (-1: never), whether the log was full
@@ -86,7 +87,8 @@ CARRIED = tuple((v, "f") for v in (
     "m_prev_t", "m_prev_ay", "m_prev_tau", "m_prev_n1", "m_prev_n2", "m_side", "m_far",
     "m_settle", "m_kprev", "m_xside", "m_app", "m_exit")) + (
     ("row", "i"), ("i_prev", "i"), ("m_nwin", "i"), ("m_phase", "i"), ("first", "b"),
-    ("m_prev_in", "b"), ("m_beyond", "b"), ("m_pending", "b"))
+    ("m_prev_in", "b"), ("m_beyond", "b"), ("m_pending", "b"), ("leg", "i"),
+    ("leg_used", "i"), ("psi_ref", "f"), ("r_ff", "f"), ("r_obs", "f"))
 N_CARRIED = len(CARRIED)
 #: the law's inputs (the fields of LawInputs) and the mode that follows them
 N_INPUTS = 12
@@ -96,7 +98,7 @@ LAW_STEP_SIGNATURE = _nbtypes.void(*(_nbtypes.CPointer(_nbtypes.float64),) * 4)
 # the columns of the log values, the status and the metrics
 (C_t, C_x, C_y, C_psi, C_u, C_v, C_r, C_n1, C_n2, C_s, C_x_p, C_y_p, C_y_e, C_e_v, C_gamma_p,
  C_kappa, C_psi_d, C_chi_d, C_U_d, C_tau_u, C_tau_r, C_r_d, C_n1_cmd, C_n2_cmd, C_U,
- C_beta_c) = range(len(COLUMNS))
+ C_beta_c, C_leg, C_psi_ref, C_r_ff) = range(len(COLUMNS))
 N_COLUMNS = len(COLUMNS)
 ST_END, ST_FAIL, ST_ROWS, ST_LAW, ST_LOG = range(len(STATUS))
 (M_iae, M_ise, M_itae, M_mean_abs_ye, M_rms_ye, M_max_abs_ye, M_overshoot,
@@ -174,13 +176,15 @@ def _load(W, b):
             W[o + 22], W[o + 23], W[o + 24], W[o + 25], W[o + 26], W[o + 27], W[o + 28],
             W[o + 29], W[o + 30], W[o + 31], W[o + 32], W[o + 33], W[o + 34],
             int(W[o + 35]), int(W[o + 36]), int(W[o + 37]), int(W[o + 38]),
-            W[o + 39] != 0.0, W[o + 40] != 0.0, W[o + 41] != 0.0, W[o + 42] != 0.0)
+            W[o + 39] != 0.0, W[o + 40] != 0.0, W[o + 41] != 0.0, W[o + 42] != 0.0,
+            int(W[o + 43]), int(W[o + 44]), W[o + 45], W[o + 46], W[o + 47])
 
 
 def _store(W, b, tau_u, tau_r, r_d, chi_d, U_d, e_v, sp, xp, yp, gp, kap, ye, U, beta_c,
            s_prev, m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0, m_prev_t, m_prev_ay,
            m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far, m_settle, m_kprev, m_xside, m_app,
-           m_exit, row, i_prev, m_nwin, m_phase, first, m_prev_in, m_beyond, m_pending):
+           m_exit, row, i_prev, m_nwin, m_phase, first, m_prev_in, m_beyond, m_pending,
+           leg, leg_used, psi_ref, r_ff, r_obs):
     """Keep the carried variables of lane ``b`` (in the order of :data:`CARRIED`)."""
     o = b * N_CARRIED
     W[o] = tau_u
@@ -226,6 +230,11 @@ def _store(W, b, tau_u, tau_r, r_d, chi_d, U_d, e_v, sp, xp, yp, gp, kap, ye, U,
     W[o + 40] = 1.0 if m_prev_in else 0.0
     W[o + 41] = 1.0 if m_beyond else 0.0
     W[o + 42] = 1.0 if m_pending else 0.0
+    W[o + 43] = float(leg)
+    W[o + 44] = float(leg_used)
+    W[o + 45] = psi_ref
+    W[o + 46] = r_ff
+    W[o + 47] = r_obs
 
 
 def _load_held(Z, b):
@@ -295,7 +304,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                path_length, back, ahead, law_params, speed_mode, speed_params, initial_states,
                initial_s, current, disturbance, noise, dt, nsteps, steps_per_update,
                log_every, stop_at_end, log_index, log, store_log, metric_options, metrics,
-               status, stop):
+               status, follow_mode, follow_thr, finish_line, obs_kf, switches, stop):
     """Runs ``i0 .. i0+nb-1`` side by side, step by step: each run's guidance, log and
     metrics in turn (its loop variables kept in a row of ``W``), then one vectorised RK4 step
     of all of them."""
@@ -324,6 +333,8 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
     # metrics, accumulated on the logged samples exactly as usvlos.metrics computes them
     t_lo = metric_options[0]           # start of the window (t_start - 1e-9, or -inf)
     eps = metric_options[1]            # settling band
+    legs = follow_mode != FOLLOW_PROJECTION     # followed leg by leg (a Waypoints path)
+    n_legs = segments.shape[0]
     for b in range(nb):
         i = i0 + b
         for j in range(8):
@@ -367,6 +378,15 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
         m_xside = 0.0                  # -sign(kappa) of the arc left
         m_app = 0.0
         m_exit = 0.0
+        leg = i_prev                   # the leg followed (waypoint mode)
+        leg_used = i_prev              # the leg of the last update's inputs (what is logged)
+        psi_ref = psi_d                # the law's command (before the observer)
+        r_ff = 0.0                     # the autopilot's turn feed-forward
+        r_obs = 0.0                    # the observer's rate
+        if legs:
+            for j in range(switches.shape[1]):
+                switches[i, j] = -1
+            switches[i, leg] = 0
         status[i, ST_END] = -1
         status[i, ST_FAIL] = -1
         status[i, ST_LAW] = -1
@@ -378,7 +398,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                s_prev, m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0, m_prev_t,
                m_prev_ay, m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far, m_settle, m_kprev,
                m_xside, m_app, m_exit, row, i_prev, m_nwin, m_phase, first, m_prev_in,
-               m_beyond, m_pending)
+               m_beyond, m_pending, leg, leg_used, psi_ref, r_ff, r_obs)
         live[b] = True
     law_in[N_INPUTS] = 0.0
     # counters instead of k // spg, k % spg and k % log_every (integer division is slow)
@@ -410,7 +430,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
              m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0, m_prev_t, m_prev_ay,
              m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far, m_settle, m_kprev, m_xside,
              m_app, m_exit, row, i_prev, m_nwin, m_phase, first, m_prev_in, m_beyond,
-             m_pending) = _load(W, b)
+             m_pending, leg, leg_used, psi_ref, r_ff, r_obs) = _load(W, b)
             for j in range(8):
                 s[j] = Z[(R_S + j) * PITCH + b]
             ended = True
@@ -426,15 +446,30 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                     xm = s[0] + noise[i, gn, 0]
                     ym = s[1] + noise[i, gn, 1]
                     psim = s[2] + noise[i, gn, 2]
-                    if first:
+                    if legs:
+                        # the active leg's inputs; its end reached: the next leg from the
+                        # next update on (the last waypoint reached: the run's end)
+                        gp, xe, ye, dl, sp, xp, yp = leg_geometry(segments, leg, xm, ym)
+                        kap = 0.0
+                        leg_used = leg
+                        thr = follow_thr[i, leg + 1] if leg < n_legs else 0.0
+                        if leg_reached(follow_mode, thr, finish_line, segments, leg, xm, ym,
+                                       xe, dl):
+                            leg += 1
+                            switches[i, leg] = k
+                            if leg == n_legs and stop_at_end:
+                                done = True
+                    elif first:
                         sp, xp, yp, gp, kap, ye, i_prev = _project_global(
                             segments, closed, path_length, xm, ym)
+                        leg_used = i_prev
                         first = False
                     else:
                         sp, xp, yp, gp, kap, ye, i_prev = _project_window(
                             segments, closed, path_length, xm, ym, s_prev, i_prev, back, ahead)
+                        leg_used = i_prev
                     s_prev = sp
-                    if stop_at_end and (not closed) and sp >= path_length:
+                    if stop_at_end and (not legs) and (not closed) and sp >= path_length:
                         # the end is reached when the tracked projection is there AND the
                         # vessel itself is near the end point (noise alone cannot complete it)
                         dxe = s[0] - x_end
@@ -457,9 +492,15 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                     law_in[10] = yp
                     law_in[11] = tg
                     _call_law(law_step, law_params[i], lane_states, law_in, law_out)
-                    psi_d = law_out[0]
+                    psi_ref = law_out[0]
                     chi_d = law_out[1]
                     e_v = law_out[2]
+                    if obs_kf[i] > 0.0:        # the LOS observer between law and autopilot
+                        psi_d, r_obs = observer_step(psi_d, r_obs, psi_ref, tg, obs_kf[i])
+                        r_ff = r_obs
+                    else:
+                        psi_d = psi_ref
+                        r_ff = U * kap
                     if not math.isfinite(psi_d):
                         status[i, ST_LAW] = k
                         status[i, ST_FAIL] = k
@@ -477,7 +518,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                                              speed_params[i, 2], speed_params[i, 3])
                     gi = g if g < kc else kc - 1
                     n1c, n2c, tau_u, tau_r, r_d = _vessel_actuate(
-                        vp, cp, cs, s, psi_d, U_d, psim, U * kap, current[i, gi, 0],
+                        vp, cp, cs, s, psi_d, U_d, psim, r_ff, current[i, gi, 0],
                         current[i, gi, 1], tg)
                 if (kl == 0 or done) and store_log:
                     vals[C_t] = k * dt
@@ -500,6 +541,9 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                     vals[C_n2_cmd] = n2c
                     vals[C_U] = U
                     vals[C_beta_c] = beta_c
+                    vals[C_leg] = leg_used
+                    vals[C_psi_ref] = psi_ref
+                    vals[C_r_ff] = r_ff
                     for j in range(ns):
                         vals[N_COLUMNS + j] = lane_states[3 * ns + j]
                     if row >= log.shape[2]:         # the log is full: stop, the caller reruns
@@ -605,7 +649,8 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                        beta_c, s_prev, m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0,
                        m_prev_t, m_prev_ay, m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far,
                        m_settle, m_kprev, m_xside, m_app, m_exit, row, i_prev, m_nwin,
-                       m_phase, first, m_prev_in, m_beyond, m_pending)
+                       m_phase, first, m_prev_in, m_beyond, m_pending, leg, leg_used,
+                       psi_ref, r_ff, r_obs)
         if n_live == 0:
             break
         _rk4_block(vp, Z, nb, dt)
@@ -621,7 +666,8 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
 def run_serial(law_step, n_law_states, vessel_params, controller_params, segments, closed,
                path_length, back, ahead, law_params, speed_mode, speed_params, initial_states,
                initial_s, current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
-               stop_at_end, log_index, log, store_log, metric_options, metrics, status, stop):
+               stop_at_end, log_index, log, store_log, metric_options, metrics, status,
+               follow_mode, follow_thr, finish_line, obs_kf, switches, stop):
     """Run every run of a batch, ``BLOCK`` runs side by side at a time (the caller shares
     batches over threads).
 
@@ -643,6 +689,12 @@ def run_serial(law_step, n_law_states, vessel_params, controller_params, segment
         rows) log, and whether to write it
     metric_options, metrics : ``[t_start - 1e-9 (or -inf), eps]`` and the (N, LOOP_METRICS)
         output; status : (N, STATUS) output
+    follow_mode, follow_thr, finish_line : how the path is followed
+        (:data:`usvlos.waypoints.FOLLOW_PROJECTION`: by projection; else leg by leg by the
+        rule of that mode), the (N, waypoints) thresholds of the rule and its finish-line flag
+    obs_kf : (N,) the LOS observer's gain (0: no observer)
+    switches : (N, waypoints) int64 output: the step at which each leg became active (-1:
+        never; leg 0 at the start), in waypoint mode
     stop : int64 ``[asked, done]``: the loop ends every run when ``stop[0]`` is set (it is
         read every :data:`STOP_EVERY` steps) and then sets ``stop[1]``
     """
@@ -655,7 +707,8 @@ def run_serial(law_step, n_law_states, vessel_params, controller_params, segment
                    controller_params, segments, closed, path_length, back, ahead, law_params,
                    speed_mode, speed_params, initial_states, initial_s, current, disturbance,
                    noise, dt, nsteps, steps_per_update, log_every, stop_at_end, log_index, log,
-                   store_log, metric_options, metrics, status, stop)
+                   store_log, metric_options, metrics, status, follow_mode, follow_thr,
+                   finish_line, obs_kf, switches, stop)
 
 
 # what bind compiles, with numba's options, in the order of the calls

@@ -18,6 +18,13 @@ from usvlos.control import ControllerParams
 from usvlos.environment import Current, Disturbance, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
 from usvlos.vessels import VesselModel
+from usvlos.waypoints import (
+    AcceptanceRadius,
+    AlongTrackSwitch,
+    ClosestPoint,
+    LOSObserver,
+    WaypointRadii,
+)
 
 __all__ = ["Scenario", "INITIAL_KEYS", "ENVELOPE_FACTOR", "SEED_LIMIT"]
 
@@ -36,6 +43,9 @@ ENVELOPE_FACTOR = 1.5
 #: seeds are integers in ``[0, SEED_LIMIT)``: they are stored as int64 and fed to
 #: ``numpy.random.SeedSequence``
 SEED_LIMIT = 2 ** 63
+
+# the leg-switching rules a scenario may follow a path by
+_FOLLOW_RULES = (ClosestPoint, AlongTrackSwitch, AcceptanceRadius, WaypointRadii)
 
 # relative tolerance of "a whole number of steps"
 _WHOLE_RTOL = 1e-9
@@ -120,6 +130,13 @@ class Scenario:
         Stop a run when it reaches the end of an open path.
     search_window : (float, float)
         How far back and ahead (m of arc length) the projection may move per update (> 0).
+    follow : ClosestPoint, AlongTrackSwitch, AcceptanceRadius or WaypointRadii, optional
+        How the path is followed (:mod:`usvlos.waypoints`): by projection onto the closest
+        point (None, the default, is :class:`usvlos.waypoints.ClosestPoint`), or leg by leg
+        on a :class:`usvlos.paths.Waypoints` path of straight legs with a switching rule.
+    observer : LOSObserver, optional
+        The LOS observer between the law and the autopilot (None: the law's heading goes to
+        the autopilot as it is).
     """
 
     vessel: object
@@ -137,6 +154,8 @@ class Scenario:
     log_rate: float | None = None
     stop_at_end: bool = True
     search_window: tuple = (5.0, 5.0)
+    follow: object = None
+    observer: LOSObserver | None = None
 
     def __post_init__(self):
         if not isinstance(self.vessel, VesselModel):
@@ -202,6 +221,14 @@ class Scenario:
             _scalar_positive(f"search_window {name}", v)
         if not isinstance(self.stop_at_end, (bool, np.bool_)):
             raise ValueError(f"stop_at_end={self.stop_at_end!r} must be True or False")
+        if self.follow is not None:
+            if not isinstance(self.follow, _FOLLOW_RULES):
+                raise ValueError(f"follow={self.follow!r} must be None or one of "
+                                 f"{[c.__name__ for c in _FOLLOW_RULES]} (usvlos.waypoints)")
+            self.follow.check_path(self.path)
+        if self.observer is not None and not isinstance(self.observer, LOSObserver):
+            raise ValueError(f"observer={self.observer!r} must be a LOSObserver "
+                             "(usvlos.waypoints) or None")
 
     def _check_speed(self):
         vmax = self.vessel.max_speed
@@ -281,6 +308,10 @@ class Scenario:
             sizes["speed"] = np.size(self.speed)
         if np.ndim(self.seed) == 1:
             sizes["seed"] = np.size(self.seed)
+        for name in ("follow", "observer"):
+            rule = getattr(self, name)
+            if rule is not None and rule.batch_size is not None:
+                sizes[name] = rule.batch_size
         if len(set(sizes.values())) > 1:
             raise ValueError(f"batch entries have different lengths: {sizes}")
         return next(iter(sizes.values()), 1)

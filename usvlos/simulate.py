@@ -40,6 +40,7 @@ from usvlos.guidance.law import GuidanceLaw
 from usvlos.guidance.speed import SPEED_CONSTANT, SpeedLaw
 from usvlos.scenario import INITIAL_KEYS as _INITIAL_KEYS
 from usvlos.scenario import Scenario
+from usvlos.waypoints import ClosestPoint
 
 __all__ = ["simulate", "Scenario", "Result", "SimulationError", "SimulationInterrupted",
            "COLUMNS", "METRIC_COLUMNS"]
@@ -52,6 +53,7 @@ _ST_END, _ST_FAIL, _ST_ROWS, _ST_LAW, _ST_LOG = (
 _WINDOW = np.array([LOOP_METRICS.index(m) for m in _metrics.WINDOW_METRICS], dtype=np.int64)
 # the environment of a scenario that names none (frozen, so shared by every call)
 _NO_CURRENT, _NO_DISTURBANCE, _NO_NOISE = Current(), Disturbance(), SensorNoise()
+_FOLLOW_PROJECTION = ClosestPoint()
 
 
 class SimulationError(RuntimeError):
@@ -293,6 +295,12 @@ def _announce_long(n_runs, nsteps):
 def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None, eps=0.5,
               max_log_bytes=None):
     n = scenario.batch_size(law)
+    follow = scenario.follow or _FOLLOW_PROJECTION
+    follow_thr = np.ascontiguousarray(follow.table(scenario.path, n))
+    finish_line = bool(getattr(follow, "finish_line", False))
+    obs_kf = (np.zeros(n) if scenario.observer is None
+              else as_batch("observer k_f", scenario.observer.k_f, n))
+    switches = np.full((n, follow_thr.shape[1]), -1, dtype=np.int64)
     cols = _log_columns(columns, law) if log else ()
     every = log_columns(type(law))
     col_idx = np.array([every.index(c) for c in cols], dtype=np.int64)
@@ -344,13 +352,16 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         buf = np.empty((m, len(cols), capacity if log else 0))   # rows past the end: below
         st = np.zeros((m, len(STATUS)), dtype=np.int64)
         me = np.full((m, len(LOOP_METRICS)), np.nan)
+        sw = np.full((m, follow_thr.shape[1]), -1, dtype=np.int64)
         loop.run_serial(vp, cp, path.segments, bool(path.closed),
                         float(path.length), back, ahead, LP[idx], smode, SP[idx], X0[idx],
                         S0[idx], cur[idx], dist[idx], noise[idx], float(scenario.dt), nsteps,
                         spg, log_every, bool(scenario.stop_at_end), col_idx, buf, bool(log),
-                        options, me, st, stop=stop)
+                        options, me, st, int(follow.mode), follow_thr[idx], finish_line,
+                        obs_kf[idx], sw, stop=stop)
         status[idx] = st
         metrics[idx] = me
+        switches[idx] = sw
         return buf
 
     def launch(idx, capacity):
@@ -404,7 +415,8 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             metrics[np.ix_(empty, _WINDOW)] = np.nan
     res = Result(scenario=scenario, law=law, columns=cols, log=LOG if log else None,
                  status=status,
-                 loop_metrics=metrics, metric_options=(t_start, float(eps)))
+                 loop_metrics=metrics, metric_options=(t_start, float(eps)),
+                 switch_steps=switches if follow.mode != _FOLLOW_PROJECTION.mode else None)
     if stop[1]:
         t_end = float(np.nanmax(LOG[:, 0, :])) if log and LOG.size else math.nan
         raise SimulationInterrupted(
@@ -492,6 +504,10 @@ class Result:
     loop_metrics : ndarray, shape (N, len(LOOP_METRICS)), or None
         The metrics the loop accumulated (the columns of ``usvlos._engine.LOOP_METRICS``)
         for ``metric_options`` ``(t_start, eps)``; :meth:`metrics` gives them as a table.
+    switch_steps : ndarray, shape (N, waypoints), or None
+        In waypoint mode (``follow=`` a switching rule), the step at which each leg became
+        active (leg 0: 0; the index equal to the number of legs: the last waypoint reached;
+        -1: never); :attr:`leg_switches` gives them as events. None in projection mode.
     """
 
     scenario: Scenario
@@ -501,6 +517,7 @@ class Result:
     status: np.ndarray
     loop_metrics: np.ndarray | None = None
     metric_options: tuple = (None, 0.5)
+    switch_steps: np.ndarray | None = None
     _df: pd.DataFrame | None = field(default=None, repr=False)
 
     @property
@@ -532,6 +549,22 @@ class Result:
         """Time at which each run reached the end of the path (NaN if it did not)."""
         e = self.status[:, _ST_END].astype(float)
         return np.where(e >= 0, e * self.scenario.dt, np.nan)
+
+    @property
+    def leg_switches(self):
+        """The leg switches of waypoint mode as events, a DataFrame with one row per switch:
+        ``run``, ``t`` (the time of the guidance update that decided it, s) and ``leg`` (the
+        leg active from the next update on; the number of legs: the last waypoint reached).
+        In projection mode there are none (an empty table)."""
+        if self.switch_steps is None:
+            return pd.DataFrame({"run": np.zeros(0, dtype=np.int64), "t": np.zeros(0),
+                                 "leg": np.zeros(0, dtype=np.int64)})
+        run, leg = np.nonzero(self.switch_steps[:, 1:] >= 0)
+        leg = leg + 1
+        t = self.switch_steps[run, leg] * self.scenario.dt
+        order = np.lexsort((t, run))
+        return pd.DataFrame({"run": run[order].astype(np.int64), "t": t[order],
+                             "leg": leg[order].astype(np.int64)})
 
     def parameters(self):
         """Per-run parameters of the law (and of the batch entries), a DataFrame."""

@@ -36,7 +36,7 @@ PACKAGE = "usvlos"
 #: the library's modules in the order of the data flow (the API index lists them so); a
 #: public module missing here is listed after them, in alphabetical order
 LIBRARY_ORDER = (
-    "usvlos.paths", "usvlos.guidance", "usvlos.control", "usvlos.vessels",
+    "usvlos.paths", "usvlos.waypoints", "usvlos.guidance", "usvlos.control", "usvlos.vessels",
     "usvlos.environment", "usvlos.scenario", "usvlos.simulate", "usvlos.sweep",
     "usvlos.metrics", "usvlos.maneuvers", "usvlos.lyapunov", "usvlos.missions",
     "usvlos.scenario_files", "usvlos.plotting", "usvlos.animation", "usvlos.cli",

@@ -6,6 +6,7 @@ states, heading and rates, which the simulator compiles and runs in batch. A use
 declared the same way (see :mod:`usvlos.guidance.law`).
 """
 
+from usvlos.guidance.course import CourseLOS
 from usvlos.guidance.kernels import (
                                      alos_heading,
                                      alos_rate,
@@ -39,7 +40,7 @@ from usvlos.guidance.speed import SpeedLaw
 
 __all__ = [
     "GuidanceLaw", "LawInputs", "LawState", "param", "register", "law_class",
-    "LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS",
+    "LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS", "CourseLOS",
     "LAWS", "make_law", "SpeedLaw",
     "los_heading", "ilos_heading", "ilos_rate", "alos_heading", "alos_rate", "tlos_lookahead",
     "vf_offset", "vf_radius", "vfalos_heading", "vfalos_rate", "vfilos_heading", "vfilos_rate",

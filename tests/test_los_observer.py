@@ -7,6 +7,7 @@ positions of MSS's own closed-loop run (the Octave fixture of
 angles to 1e-12; fed a logged usvlos trajectory, the same as the plain-Python transcription.
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -63,3 +64,44 @@ def test_replay_refuses_what_it_cannot_replay():
                gamma=0.001, h=0.2)
     with pytest.raises(ValueError, match="x and y must be 1-D arrays of one length"):
         replay(path, AlongTrackSwitch(5.0), [0.0, 1.0], [0.0], delta=10.0, gamma=0.001, h=0.2)
+
+
+@pytest.fixture(scope="module")
+def otter_case():
+    from usvlos.waypoints import mss_otter_case
+    scenario, law = mss_otter_case()
+    return {"observer": ul.simulate(scenario, law),
+            "none": ul.simulate(scenario.replace(observer=None), law)}
+
+
+def test_the_mss_otter_case(otter_case):
+    """SIMotter's waypoints (with the intermediate ones), ALOS, R_switch = 5 m, K_f = 0.3:
+    the numbers the README gives."""
+    res = otter_case["observer"]
+    m = res.metrics()
+    assert m["mean_abs_ye"][0] == pytest.approx(1.130, abs=0.005)
+    assert m["max_abs_ye"][0] == pytest.approx(4.913, abs=0.01)
+    sw = res.leg_switches
+    assert sw["leg"].tolist() == list(range(1, 13))           # 12 legs, each once, in order
+    np.testing.assert_allclose(sw["t"], [62.1, 127.6, 177.25, 226.9, 311.5, 393.85, 477.4,
+                                         560.4, 657.85, 756.1, 855.65, 954.95], atol=0.1)
+    assert res.end_time[0] == pytest.approx(954.95, abs=0.1)  # the last waypoint ends it
+
+
+def test_the_observer_smooths_the_heading_command_at_the_switches(otter_case):
+    with_obs, without = otter_case["observer"], otter_case["none"]
+    steps = {k: np.abs(np.diff(np.unwrap(r.run(0)["psi_d"]))).max()
+             for k, r in otter_case.items()}
+    # the stepped command jumps by up to 67 deg in one update at a corner; the observer's
+    # heading moves at most 1.3 deg per update (0.05 s)
+    assert steps["none"] > math.radians(60.0)
+    assert steps["observer"] < math.radians(1.3)
+    # and the yaw moment's peak falls from 73.6 to 45.6 N m
+    peak = {k: np.nanmax(np.abs(r["tau_r"])) for k, r in otter_case.items()}
+    assert peak["none"] == pytest.approx(73.6, abs=0.5)
+    assert peak["observer"] == pytest.approx(45.6, abs=0.5)
+    # the observer's command is the smoothed law command, its rate the turn feed-forward
+    df = with_obs.run(0)
+    assert df["r_ff"].iloc[0] == 0.0 and (df["r_ff"].iloc[1:] != 0.0).all()
+    assert not np.allclose(df["psi_ref"], df["psi_d"])
+    np.testing.assert_array_equal(without.run(0)["psi_ref"], without.run(0)["psi_d"])

@@ -183,3 +183,10 @@ def test_a_rule_the_path_cannot_honour_is_refused(follow, path, match):
 def test_bad_rules_are_refused_by_name(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+def test_a_run_starts_on_the_leg_of_its_initial_s():
+    kw = dict(KW, initial=dict(x=80.0, y=20.0, psi=1.5, s=100.0), duration=150.0)
+    res = ul.simulate(OTTER, PATH, ALOS, follow=AlongTrackSwitch(5.0), **kw)
+    assert res.run(0)["leg"].iloc[0] == 1.0
+    assert res.leg_switches["leg"].tolist() == [2, 3]     # no event for the starting leg

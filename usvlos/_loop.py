@@ -386,7 +386,6 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
         if legs:
             for j in range(switches.shape[1]):
                 switches[i, j] = -1
-            switches[i, leg] = 0
         status[i, ST_END] = -1
         status[i, ST_FAIL] = -1
         status[i, ST_LAW] = -1
@@ -693,8 +692,8 @@ def run_serial(law_step, n_law_states, vessel_params, controller_params, segment
         (:data:`usvlos.waypoints.FOLLOW_PROJECTION`: by projection; else leg by leg by the
         rule of that mode), the (N, waypoints) thresholds of the rule and its finish-line flag
     obs_kf : (N,) the LOS observer's gain (0: no observer)
-    switches : (N, waypoints) int64 output: the step at which each leg became active (-1:
-        never; leg 0 at the start), in waypoint mode
+    switches : (N, waypoints) int64 output: the step of the guidance update at which each
+        leg was switched to (-1: never, and the leg a run starts on), in waypoint mode
     stop : int64 ``[asked, done]``: the loop ends every run when ``stop[0]`` is set (it is
         read every :data:`STOP_EVERY` steps) and then sets ``stop[1]``
     """

@@ -505,9 +505,10 @@ class Result:
         The metrics the loop accumulated (the columns of ``usvlos._engine.LOOP_METRICS``)
         for ``metric_options`` ``(t_start, eps)``; :meth:`metrics` gives them as a table.
     switch_steps : ndarray, shape (N, waypoints), or None
-        In waypoint mode (``follow=`` a switching rule), the step at which each leg became
-        active (leg 0: 0; the index equal to the number of legs: the last waypoint reached;
-        -1: never); :attr:`leg_switches` gives them as events. None in projection mode.
+        In waypoint mode (``follow=`` a switching rule), the step of the guidance update at
+        which each leg was switched to (the index equal to the number of legs: the last
+        waypoint reached; -1: never, and the leg the run started on); :attr:`leg_switches`
+        gives them as events. None in projection mode.
     """
 
     scenario: Scenario
@@ -559,8 +560,7 @@ class Result:
         if self.switch_steps is None:
             return pd.DataFrame({"run": np.zeros(0, dtype=np.int64), "t": np.zeros(0),
                                  "leg": np.zeros(0, dtype=np.int64)})
-        run, leg = np.nonzero(self.switch_steps[:, 1:] >= 0)
-        leg = leg + 1
+        run, leg = np.nonzero(self.switch_steps >= 0)
         t = self.switch_steps[run, leg] * self.scenario.dt
         order = np.lexsort((t, run))
         return pd.DataFrame({"run": run[order].astype(np.int64), "t": t[order],

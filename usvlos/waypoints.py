@@ -23,7 +23,7 @@ past the last waypoint (the leg index is then the number of legs).
 the law's stepped heading command into a smooth desired heading and a desired yaw rate,
 which feeds the autopilot's turn feed-forward (instead of ``U kappa``).
 
-The per-update kernels (:func:`leg_geometry`, :func:`leg_reached`, :func:`observer_step`)
+The per-update kernels (``leg_geometry``, ``leg_reached``, ``observer_step``)
 are compiled functions that the simulation loop calls; :func:`replay` runs them on given
 positions (a logged trajectory), so that they can be checked against MSS.
 
@@ -50,7 +50,7 @@ from usvlos.paths import G0, LEN, S0, X0, X1, Y0, Y1, Waypoints, _ssa1
 
 __all__ = ["ClosestPoint", "AlongTrackSwitch", "AcceptanceRadius", "WaypointRadii",
            "LOSObserver", "FOLLOW_PROJECTION", "FOLLOW_ALONG_TRACK", "FOLLOW_RADIUS",
-           "leg_geometry", "leg_reached", "observer_step", "replay", "densify",
+           "replay", "densify",
            "MSS_OTTER_WAYPOINTS", "mss_otter_case"]
 
 #: the loop's follow modes: closest-point projection, MSS's along-track rule, a circle of
@@ -78,7 +78,7 @@ def _batch_positive(name, value, owner):
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ClosestPoint:
     """Follow the path by projecting the vessel onto its closest point (the default).
 
@@ -101,7 +101,7 @@ class ClosestPoint:
         return np.zeros((n, 1))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AlongTrackSwitch:
     """MSS's leg switching: the next leg becomes active when the along-track distance left
     to the active leg's end, ``d - x_e``, falls below ``r_switch``.
@@ -152,7 +152,7 @@ class AlongTrackSwitch:
         return np.repeat(r[:, None], path.points.shape[0], axis=1)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AcceptanceRadius:
     """ArduPilot's rule: the leg's end waypoint is reached when the vessel is within
     ``radius`` of it or (``finish_line``) has crossed the line through it perpendicular to
@@ -197,7 +197,7 @@ class AcceptanceRadius:
         return np.repeat(r[:, None], path.points.shape[0], axis=1)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class WaypointRadii:
     """A circle of acceptance of its own at each waypoint (a mission file's per-item
     acceptance radius), with or without the finish line (see :class:`AcceptanceRadius`).
@@ -250,7 +250,7 @@ class WaypointRadii:
         return np.repeat(np.array(self.radii)[None, :], n, axis=0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LOSObserver:
     """MSS's LOS observer between the law and the autopilot: from the law's heading command
     ``psi_ref`` (stepped at a leg switch) a smooth desired heading ``psi_d`` and yaw rate
@@ -347,7 +347,7 @@ def observer_step(angle, rate, command, h, k_f):
 @numba.njit(cache=True)
 def _replay(segments, mode, thresholds, finish_line, xs, ys, leg0, delta, gamma, h, k_f,
             psi0, out):
-    """:func:`replay`'s loop: ``out[i] = [leg used, leg after, gamma_p, y_e, s, psi_ref,
+    """``replay``'s loop: ``out[i] = [leg used, leg after, gamma_p, y_e, s, psi_ref,
     beta_hat before the update, psi_d, r_ff]``."""
     leg = leg0
     beta = 0.0
@@ -379,8 +379,8 @@ def _replay(segments, mode, thresholds, finish_line, xs, ys, leg0, delta, gamma,
 def replay(path, follow, x, y, *, delta, gamma, h, observer=None, psi0=0.0):
     """Leg switching, the ALOS update and the observer replayed on given positions.
 
-    The compiled kernels of a guidance update (:func:`leg_geometry`, :func:`leg_reached`,
-    :func:`observer_step`) with ALOS' heading and adaptation (no bound on ``beta_hat``, as
+    The compiled kernels of a guidance update (``leg_geometry``, ``leg_reached``,
+    ``observer_step``) with ALOS' heading and adaptation (no bound on ``beta_hat``, as
     in MSS), one update per position, from leg 0 and ``beta_hat = 0``.
 
     Parameters

@@ -153,6 +153,7 @@ def test_a_batch_varies_r_switch_like_a_parameter():
                         log=False, **KW)
     one = ul.simulate(OTTER, PATH, ALOS, follow=AlongTrackSwitch(15.0), log=False, **KW)
     np.testing.assert_array_equal(batch.switch_steps[1], one.switch_steps[0])
+    assert batch.parameters()["r_switch"].tolist() == [3.0, 15.0]
     early = batch.leg_switches.groupby("run")["t"].first()
     assert early[1] < early[0] - 5.0                  # 12 m earlier at 1.5 m/s: 8 s
 

@@ -583,6 +583,11 @@ class Result:
                     data[f"current_{name}"] = np.asarray(getattr(c, name))
         if np.ndim(self.scenario.seed) == 1:
             data["seed"] = np.asarray(self.scenario.seed)
+        for rule, name in ((self.scenario.follow, "r_switch"), (self.scenario.follow, "radius"),
+                           (self.scenario.observer, "k_f")):      # waypoint mode's batch
+            v = getattr(rule, name, None)
+            if v is not None and np.ndim(v) == 1:
+                data[name] = np.asarray(v, dtype=float)
         return pd.DataFrame(data)
 
     @property

@@ -655,6 +655,9 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     import usvlos
     sc = _canon(scenario, "scenario")
     del sc["seed"]                       # the seeds are listed below
+    for name in ("follow", "observer"):  # the waypoint mode's fields count only when used
+        if sc.get(name) is None:         # (the stores made before them keep their prints)
+            sc.pop(name, None)
     vessel = scenario.vessel
     controller = (None if vessel.controller_design is None
                   else vessel.controller_vector(scenario.controller))

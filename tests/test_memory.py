@@ -62,7 +62,7 @@ def test_metrics_only_batch_keeps_no_log_and_gives_the_same_numbers():
 
 def test_metrics_only_batch_of_10000_runs_is_order_n_in_memory():
     """10,000 runs keep their metrics and status only: the peak of the allocations is a few
-    MB, against 10,000 x 27 columns x 601 rows x 8 B = 1.3 GB for the full log."""
+    MB, against 10,000 x 30 columns x 601 rows x 8 B = 1.4 GB for the full log."""
     n = 10_000
     law = ul.guidance.VFALOS(gamma=np.geomspace(1e-4, 1e-2, n))
     res, peak = _peak(lambda: ul.simulate(ul.vessels.Kinematic(), ul.paths.Line((0, 0), (500, 0)),
@@ -96,7 +96,7 @@ def test_log_grows_past_its_first_guess_with_the_same_numbers(monkeypatch):
 
 def test_oversize_log_is_refused_before_it_starts():
     line = ul.paths.Line((0, 0), (100, 0))
-    with pytest.raises(ValueError, match=r"could reach .* GiB \(1 run\(s\) x 26 columns x "
+    with pytest.raises(ValueError, match=r"could reach .* GiB \(1 run\(s\) x 29 columns x "
                                          r"100000002 rows .*max_log_bytes=.*columns=.*"
                                          r"log_rate=.*log=False"):
         ul.simulate(ul.vessels.Otter(), line, ul.guidance.LOS(), duration=1e7)

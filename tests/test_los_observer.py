@@ -86,6 +86,10 @@ def test_the_mss_otter_case(otter_case):
     np.testing.assert_allclose(sw["t"], [62.1, 127.6, 177.25, 226.9, 311.5, 393.85, 477.4,
                                          560.4, 657.85, 756.1, 855.65, 954.95], atol=0.1)
     assert res.end_time[0] == pytest.approx(954.95, abs=0.1)  # the last waypoint ends it
+    # the large errors are on the legs that leave the corners (the even legs; the odd ones
+    # leave the intermediate waypoints), just after the switch 5 m before the corner
+    df = res.run(0)
+    assert sorted(set(df.loc[df["y_e"].abs() > 3.0, "leg"].astype(int))) == [2, 4, 6, 8, 10]
 
 
 def test_the_observer_smooths_the_heading_command_at_the_switches(otter_case):

@@ -361,7 +361,8 @@ def test_waypoints_other_commands(tmp_path):
             wp_row(5, 31.119, 120.968),
             wp_row(6, 0, 0, cmd=177, frame=2, p=(2, 3, 0, 0)),        # DO_JUMP to 2, 3 times
             wp_row(7, 0, 0, cmd=20, frame=2))                         # RTL
-    m = load(f)
+    with pytest.warns(UserWarning, match=r"line 8: item 6 DO_JUMP: jump to item 2, 3 time\(s\)"):
+        m = load(f)
     assert m.lines.tolist() == [4, 7]
     assert [(s.line, s.index, s.command, s.name) for s in m.skipped] == [
         (2, 0, 16, "HOME"), (3, 1, 22, "NAV_TAKEOFF"), (5, 3, 19, "NAV_LOITER_TIME"),
@@ -372,8 +373,124 @@ def test_waypoints_other_commands(tmp_path):
     assert "not a navigation command" in r["DO_CHANGE_SPEED"]
     assert "jump to item 2, 3 time(s)" in r["DO_JUMP"] and "not expanded" in r["DO_JUMP"]
     assert "returns to home" in r["NAV_RETURN_TO_LAUNCH"]
-    k = load(f, commands=(16, 19))
+    with pytest.warns(UserWarning, match="DO_JUMP"):
+        k = load(f, commands=(16, 19))
     assert k.lines.tolist() == [4, 5, 7] and "NAV_LOITER_TIME" not in [s.name for s in k.skipped]
+    assert k.holds == ((1, 5.0),)                  # the loiter time is a hold at its point
+    assert k.speed_schedule == ((2, 2.0),)         # from the waypoint after the DO_CHANGE_SPEED
+
+
+# ----------------------------------------------------------------------------
+# mission-item semantics: acceptance radii, holds, speed changes, loiters
+# ----------------------------------------------------------------------------
+def test_item_semantics_shipped():
+    for f in (WPL, PLAN):
+        m = load(f)
+        np.testing.assert_array_equal(m.acceptance_radii, np.full(8, 2.0))   # param 2 = 2 m each
+        assert m.speed_schedule == ((1, 1.5),) and m.holds == ()
+        assert not m.acceptance_radii.flags.writeable
+        h = load(f, include_home=True)             # home is point 0: no radius, indices shift
+        assert np.isnan(h.acceptance_radii[0]) and h.speed_schedule == ((2, 1.5),)
+    g = load(GPX)
+    assert np.all(np.isnan(g.acceptance_radii)) and g.speed_schedule == () and g.holds == ()
+
+
+def test_item_semantics_waypoints(tmp_path):
+    f = wpl(tmp_path,
+            wp_row(1, 31.118, 120.968, p=(0, 3.5, 0, 0)),           # radius 3.5 m
+            wp_row(2, 0, 0, cmd=178, frame=2, p=(1, 2.5, -1, 0)),    # 2.5 m/s from waypoint 1 on
+            wp_row(3, 31.119, 120.968, p=(12, 0, 0, 0)),             # hold 12 s, default radius
+            wp_row(4, 0, 0, cmd=178, frame=2, p=(0, -1, -1, 0)),     # no change: not scheduled
+            wp_row(5, 0, 0, cmd=178, frame=2, p=(1, 1.0, -1, 0)),    # overridden by the next one
+            wp_row(6, 0, 0, cmd=178, frame=2, p=(1, -2, -1, 0)),     # back to the default
+            wp_row(7, 31.119, 120.969, p=(0, 1.2, 0, 0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")             # nothing here is beyond usvlos
+        m = load(f)
+    np.testing.assert_array_equal(m.acceptance_radii, [3.5, np.nan, 1.2])
+    assert m.holds == ((1, 12.0),)
+    assert len(m.speed_schedule) == 2 and m.speed_schedule[0] == (1, 2.5)
+    assert m.speed_schedule[1][0] == 2 and math.isnan(m.speed_schedule[1][1])
+    r = {s.index: s.reason for s in m.skipped}
+    assert "2.5 m/s from the next waypoint" in r[2] and "no change" in r[4] and "default" in r[6]
+
+
+def test_item_semantics_repeat_and_plan(tmp_path):
+    f = wpl(tmp_path, ROWS[0], wp_row(2, 31.118, 120.968, p=(4, 0, 0, 0)),   # a repeat holding 4 s
+            wp_row(3, 0, 0, cmd=178, frame=2, p=(1, 0.8, -1, 0)), wp_row(4, 31.119, 120.968),
+            wp_row(5, 31.119, 120.969))
+    m = load(f)
+    assert m.lines.tolist() == [3, 6, 7] and m.holds == ((0, 4.0),) and m.speed_schedule == ((1, 0.8),)
+    items = [simple(16, 31.118, 120.968), simple(178, 0, 0, frame=2, p1=1), simple(16, 31.119, 120.968, p1=7),
+             simple(16, 31.119, 120.969)]
+    items[0]["params"][1] = 2.5
+    items[1]["params"][1] = 1.8
+    items[1]["params"][2] = -1
+    p = load(plan(tmp_path, items))
+    np.testing.assert_array_equal(p.acceptance_radii, [2.5, np.nan, np.nan])
+    assert p.holds == ((1, 7.0),) and p.speed_schedule == ((1, 1.8),)
+
+
+@pytest.mark.parametrize("row, match, schedule", [
+    (wp_row(2, 0, 0, cmd=178, frame=2, p=(1, 2.0, 50, 0)), r"line 4: item 2 DO_CHANGE_SPEED: throttle param3=50",
+     ((1, 2.0),)),                                 # the speed is honoured, the throttle is not
+    (wp_row(2, 0, 0, cmd=178, frame=2, p=(2, 2.0, -1, 0)), r"line 4: item 2 DO_CHANGE_SPEED: speed type param1=2",
+     ()),
+    (wp_row(2, 0, 0, cmd=178, frame=2, p=(1, -3.0, -1, 0)), r"line 4: item 2 DO_CHANGE_SPEED: speed param2=-3", ()),
+    (wp_row(2, 31.1185, 120.968, cmd=17), r"line 4: item 2 NAV_LOITER_UNLIM: ArduPilot loiters here for ever", ()),
+    (wp_row(2, 31.1185, 120.968, p=(-5, 0, 0, 0)), r"line 4: item 2 NAV_WAYPOINT: hold time param1=-5", ()),
+])
+def test_item_semantics_warned(tmp_path, row, match, schedule):
+    f = wpl(tmp_path, ROWS[0], row, wp_row(3, 31.119, 120.968), wp_row(4, 31.119, 120.969))
+    with pytest.warns(UserWarning, match=match):
+        m = load(f)
+    assert m.speed_schedule == schedule and m.holds == ()
+
+
+def test_item_semantics_loiters_kept(tmp_path):
+    f = wpl(tmp_path, ROWS[0], wp_row(2, 31.1185, 120.968, cmd=18, p=(3, 0, 0, 0)),
+            wp_row(3, 31.1187, 120.968, cmd=17), wp_row(4, 31.119, 120.969))
+    with pytest.warns(UserWarning) as rec:
+        m = load(f, commands=(16, 17, 18))
+    msgs = [str(w.message) for w in rec]
+    assert any("line 4: item 2 NAV_LOITER_TURNS" in t and "3 turn(s)" in t for t in msgs)
+    assert any("line 5: item 3 NAV_LOITER_UNLIM" in t and "never reached" in t for t in msgs)
+    assert m.lines.tolist() == [3, 4, 5, 6] and m.holds == ()
+
+
+def test_item_semantics_speed_after_last(tmp_path):
+    f = wpl(tmp_path, *ROWS, wp_row(4, 0, 0, cmd=178, frame=2, p=(1, 2.0, -1, 0)))
+    with pytest.warns(UserWarning, match=r"line 6: DO_CHANGE_SPEED after the last waypoint"):
+        m = load(f)
+    assert m.speed_schedule == ()
+
+
+@pytest.mark.parametrize("row, match", [
+    (wp_row(2, 31.119, 120.968, p=(0, -2, 0, 0)), r"line 4: item 2 NAV_WAYPOINT has param2 \(acceptance radius\) -2"),
+    (wp_row(2, 31.119, 120.968, p=(0, "nan", 0, 0)), r"line 4: item 2 NAV_WAYPOINT has param2"),
+    (wp_row(2, 31.119, 120.968, p=("inf", 0, 0, 0)), r"line 4: item 2 NAV_WAYPOINT has param1 \(hold time\) inf"),
+])
+def test_item_semantics_refused(tmp_path, row, match):
+    with pytest.raises(ValueError, match=match):
+        load(wpl(tmp_path, ROWS[0], row))
+
+
+def test_mission_semantics_validated():
+    xy = np.array([(0.0, 0.0), (100.0, 0.0), (100.0, 50.0)])
+    lat, lon = to_geodetic(xy[:, 0], xy[:, 1], origin=LAKE)
+    kw = dict(points=xy, latlon=np.c_[lat, lon], origin=LAKE, source="x", lines=[1, 2, 3])
+    ok = Mission(**kw, acceptance_radii=[1.0, np.nan, 2.0], speed_schedule=[(0, 1.5), (2, np.nan)],
+                 holds=[(1, 3.0)])
+    assert ok.speed_schedule[0] == (0, 1.5) and ok.holds == ((1, 3.0),)
+    for bad, match in [(dict(acceptance_radii=[1.0, 0.0, 2.0]), "acceptance_radii must be 3 radii"),
+                       (dict(acceptance_radii=[1.0, 2.0]), "acceptance_radii must be 3 radii"),
+                       (dict(speed_schedule=[(1, 1.0), (1, 2.0)]), r"waypoint index 1 must be an integer in \(1, 3\)"),
+                       (dict(speed_schedule=[(3, 1.0)]), r"waypoint index 3"),
+                       (dict(speed_schedule=[(0, -1.0)]), r"value -1.0 at waypoint 0 must be a speed"),
+                       (dict(holds=[(0, np.nan)]), r"holds: value nan at waypoint 0 must be a hold time > 0 s"),
+                       (dict(holds=[1.0]), r"holds=\[1.0\] must be a sequence")]:
+        with pytest.raises(ValueError, match=match):
+            Mission(**kw, **bad)
 
 
 @pytest.mark.parametrize("text, match", [
@@ -402,7 +519,7 @@ def test_waypoints_header_errors(tmp_path, text, match):
     ([ROWS[0]], r"m\.waypoints' line 3: only one point; a path needs at least 2; skipped: \[\(2, 'HOME'\)\]"),
     ([], r"m\.waypoints' lines 1-2: no points"),
     ([ROWS[0], wp_row(2, 31.118, 120.968)], r"lines 3-4: all 2 points are at the same position"),
-    ([ROWS[0], wp_row(2, 31.118, 120.968, cmd=178, frame=2), wp_row(3, 31.118, 120.968)],
+    ([ROWS[0], wp_row(2, 31.118, 120.968, cmd=178, frame=2, p=(1, 2.0, -1, 0)), wp_row(3, 31.118, 120.968)],
      r"lines 3-5: all 2 points are at the same position"),
     ([ROWS[0], wp_row(3, 31.119, 120.968)], r"line 4: INDEX 3 where 2 is expected"),
     ([ROWS[0], wp_row(2, 31.119, 120.968, frame=1)], r"line 4: .*frame 1 \(LOCAL_NED\)"),

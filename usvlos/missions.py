@@ -69,8 +69,26 @@ command, name, reason); nothing is dropped without a record there:
   (loiters, ``NAV_LAND`` 21, ``NAV_SPLINE_WAYPOINT`` 82): the vehicle goes to that
   position but the path does not -- the reason says so and how to keep it.
 
-Parameters of kept items (hold time, acceptance radius, yaw), altitudes, CURRENT_WP and
-AUTOCONTINUE are not used.  A kept item needs a global frame (``COORD_FRAME`` 0, 3, 5, 6,
+What the items tell the vehicle (MAVLink's MAV_CMD meanings; ArduPilot Rover's handling as
+read in ``Rover/mode_auto.cpp`` at commit 058b1c50232a184b3b13fd7c9489a04fabc41fbe) is
+kept on the :class:`Mission` as plain data:
+
+* ``NAV_WAYPOINT`` param 2, the acceptance radius (m), in ``Mission.acceptance_radii``
+  (NaN where it is 0: the vehicle's default, ArduPilot's ``WP_RADIUS``; Rover itself
+  always uses ``WP_RADIUS``); a negative or non-finite radius is refused;
+* ``NAV_WAYPOINT`` param 1, the hold time (s), and the time of a ``NAV_LOITER_TIME``
+  (param 1) kept with ``commands=``, in ``Mission.holds`` (a negative hold is 0 s, as on
+  Rover, with a warning); the holds of a merged repeat add up;
+* ``DO_CHANGE_SPEED`` (param 1 speed type, param 2 speed in m/s, -1 no change, -2 back to
+  the default; param 3 throttle) in ``Mission.speed_schedule``: the speed applies from
+  the next waypoint on, as the command runs when the previous waypoint is reached.
+
+What usvlos cannot honour is reported with a :class:`UserWarning` naming the line and the
+item number: a throttle change, a climb or descent speed, a speed that is not > 0, -1 or
+-2, a speed change after the last waypoint, ``DO_JUMP`` (not expanded),
+``NAV_LOITER_UNLIM`` (the vehicle stays for ever, whether kept or skipped) and
+``NAV_LOITER_TURNS`` kept with ``commands=`` (passed as a plain waypoint).  Yaw (param 4),
+altitudes, CURRENT_WP and AUTOCONTINUE are not used.  A kept item needs a global frame (``COORD_FRAME`` 0, 3, 5, 6,
 10 or 11: latitude/longitude in degrees); local frames (metres) are refused.  A kept item
 at ``lat = lon = 0`` (ArduPilot's "current position") is refused.
 
@@ -122,6 +140,8 @@ Examples
 (8, 2) [3, 5, 6] ['HOME', 'DO_CHANGE_SPEED']
 >>> print(f"{m.path().length:.1f} m")
 1067.1 m
+>>> print(m.acceptance_radii[:3].tolist(), m.speed_schedule, m.holds)
+[2.0, 2.0, 2.0] ((1, 1.5),) ()
 """
 
 from __future__ import annotations
@@ -458,6 +478,23 @@ class Skipped(NamedTuple):
     reason: str
 
 
+def _pairs(name, pairs, n, what, nan=False):
+    """``(k, value)`` pairs with k increasing in [0, n) and value > 0 (or NaN if allowed)."""
+    try:
+        out = tuple((k, float(v)) for k, v in pairs)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={pairs!r} must be a sequence of (waypoint index, value) pairs") from None
+    last = -1
+    for k, v in out:
+        if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not last < k < n:
+            raise ValueError(f"{name}: waypoint index {k!r} must be an integer in ({last}, {n}) (increasing, "
+                             f"{n} points)")
+        if not ((nan and math.isnan(v)) or (math.isfinite(v) and v > 0.0)):
+            raise ValueError(f"{name}: value {v!r} at waypoint {k} must be {what}")
+        last = int(k)
+    return tuple((int(k), v) for k, v in out)
+
+
 class _MissionDefault:
     def __repr__(self):
         return "<the mission's turn_radius>"
@@ -499,6 +536,20 @@ class Mission:
         Default fillet radius of :meth:`path` (m); None: sharp corners.
     format : str
         ``"waypoints"``, ``"plan"``, ``"csv"`` or ``"gpx"``.
+    acceptance_radii : numpy.ndarray, shape (n,)
+        Acceptance radius of each point (m, read-only): ``NAV_WAYPOINT`` param 2 where it
+        is > 0, NaN where the item says 0 (the vehicle's default, e.g. ArduPilot's
+        ``WP_RADIUS``) or the point is not a mission waypoint (home, CSV, GPX). Default:
+        all NaN.
+    speed_schedule : tuple of (int, float)
+        ``(k, U)`` pairs, ``k`` increasing: from waypoint ``k`` on (the leg that ends at
+        ``points[k]`` and the later ones) the speed is ``U`` m/s (NaN: back to the
+        vehicle's default), from the mission's ``DO_CHANGE_SPEED`` items; several at one
+        waypoint: the last one.
+    holds : tuple of (int, float)
+        ``(k, seconds)`` pairs, ``k`` increasing: the vehicle stops at ``points[k]`` for
+        that long (``NAV_WAYPOINT`` param 1, or a ``NAV_LOITER_TIME`` kept with
+        ``commands=``).
 
     Examples
     --------
@@ -519,6 +570,9 @@ class Mission:
     home: tuple | None = None
     turn_radius: float | None = None
     format: str = ""
+    acceptance_radii: np.ndarray | None = None
+    speed_schedule: tuple = ()
+    holds: tuple = ()
     _path: Waypoints = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -535,8 +589,18 @@ class Mission:
         skipped = tuple(self.skipped)
         if not all(isinstance(s, Skipped) for s in skipped):
             raise ValueError("skipped must hold Skipped records")
-        for a in (pts, ll, lines):
+        n = pts.shape[0]
+        radii = np.full(n, np.nan) if self.acceptance_radii is None else np.array(
+            self.acceptance_radii, dtype=np.float64)
+        if radii.shape != (n,) or np.any(radii[~np.isnan(radii)] <= 0.0) or np.any(np.isinf(radii)):
+            raise ValueError(f"acceptance_radii must be {n} radii, one per point, each > 0 m or NaN "
+                             f"(the vehicle's default); got {self.acceptance_radii!r}")
+        object.__setattr__(self, "speed_schedule", _pairs("speed_schedule", self.speed_schedule, n,
+                                                          "a speed > 0 m/s or NaN (default)", nan=True))
+        object.__setattr__(self, "holds", _pairs("holds", self.holds, n, "a hold time > 0 s"))
+        for a in (pts, ll, lines, radii):
             a.flags.writeable = False
+        object.__setattr__(self, "acceptance_radii", radii)
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "latlon", ll)
         object.__setattr__(self, "origin", _origin_pair(self.origin))
@@ -628,15 +692,20 @@ class _Parsed:
         self.lon = []
         self.lines = []
         self.items = []           # (mission index, MAV_CMD) of each point, None if none
+        self.radii = []           # acceptance radius of each point (m), NaN: the vehicle's default
+        self.hold = []            # hold time at each point (s)
+        self.speeds = []          # (points read before the item, speed m/s or NaN = default)
         self.skipped = []
         self.home = None          # (lat, lon, line, index) or None
         self.nlines = 1
 
-    def add(self, lat, lon, line, index=None, command=None):
+    def add(self, lat, lon, line, index=None, command=None, radius=math.nan, hold=0.0):
         self.lat.append(lat)
         self.lon.append(lon)
         self.lines.append(line)
         self.items.append((index, command))
+        self.radii.append(radius)
+        self.hold.append(hold)
 
 
 def _at(src, line):
@@ -674,10 +743,69 @@ def _number(v):
     return float(v)
 
 
-def _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, what, jump=None):
+def _warn_item(src, line, what, name, msg):
+    warnings.warn(f"{_at(src, line)}: {what} {name}: {msg}", UserWarning, stacklevel=6)
+
+
+def _waypoint_semantics(src, line, what, name, cmd, params):
+    """Acceptance radius (m, NaN: default) and hold time (s) of a kept item."""
+    p1, p2 = params[0], params[1]
+    radius, hold = math.nan, 0.0
+    if cmd in (16, 19):
+        # NAV_WAYPOINT param 1 hold (s), param 2 acceptance radius (m); NAV_LOITER_TIME
+        # param 1 the loiter time (s)
+        if p1 is not None and not math.isfinite(p1):
+            raise ValueError(f"{_at(src, line)}: {what} {name} has param1 (hold time) {p1!r}; a "
+                             "finite number of seconds is required")
+        if p1 is not None and p1 < 0.0:
+            _warn_item(src, line, what, name, f"hold time param1={p1!r} s is negative; ArduPilot Rover "
+                       "holds 0 s then, and so does usvlos")
+        elif p1 is not None:
+            hold = float(p1)
+    if cmd == 16 and p2 is not None:
+        if not math.isfinite(p2) or p2 < 0.0:
+            raise ValueError(f"{_at(src, line)}: {what} {name} has param2 (acceptance radius) {p2!r}; "
+                             "a radius >= 0 m is required (0: the vehicle's default)")
+        if p2 > 0.0:
+            radius = float(p2)
+    if cmd in (17, 18):
+        kind = "for ever (the items after it are never reached)" if cmd == 17 else (
+            f"for {_show_int(p1)} turn(s) on a circle")
+        _warn_item(src, line, what, name, f"ArduPilot loiters here {kind}; usvlos passes it as a plain "
+                   "waypoint (loiters are not simulated)")
+    return radius, hold
+
+
+def _change_speed(p, src, line, what, name, params):
+    """DO_CHANGE_SPEED: param 1 speed type, param 2 speed (m/s; -1 no change, -2 default),
+    param 3 throttle (%; -1 no change). Adds to the speed schedule or warns."""
+    kind, speed, throttle = params[0], params[1], params[2]
+    if throttle is not None and throttle not in (-1.0, -2.0, 0.0):
+        _warn_item(src, line, what, name, f"throttle param3={throttle!r} % is not honoured (usvlos "
+                   "commands speeds, not throttle)")
+    if speed is None or speed == -1.0:
+        return "speed -1: no change"
+    if kind is not None and kind not in (0.0, 1.0):
+        _warn_item(src, line, what, name, f"speed type param1={kind!r} (2: climb, 3: descent) is not a "
+                   f"horizontal speed; the speed {speed!r} m/s is not honoured")
+        return "a climb/descent speed: not honoured"
+    if speed == -2.0:
+        p.speeds.append((len(p.lat), math.nan, line))
+        return "back to the default speed (speed_schedule: NaN)"
+    if not math.isfinite(speed) or speed <= 0.0:
+        _warn_item(src, line, what, name, f"speed param2={speed!r} m/s is not honoured (> 0, -1 no "
+                   "change or -2 default are)")
+        return "speed not honoured"
+    p.speeds.append((len(p.lat), float(speed), line))
+    return f"sets the speed to {speed:g} m/s from the next waypoint on (Mission.speed_schedule)"
+
+
+def _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, what, params=None):
     """Keep or skip one mission item (.waypoints or .plan)."""
     name = _cmd_name(cmd)
     has_pos = not (lat == 0.0 and lon == 0.0)
+    params = tuple(params) if params is not None else (None, None, None, None)
+    label = what if what == f"item {index}" else f"item {index} ({what})"
     if cmd in commands:
         if frame not in GLOBAL_FRAMES:
             fname = _LOCAL_FRAMES.get(frame, "unknown")
@@ -692,12 +820,17 @@ def _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, what, jum
         if not has_pos:
             raise ValueError(f"{_at(src, line)}: {what} {name} ({cmd}) is at latitude 0, longitude 0, which "
                              "ArduPilot reads as 'the current position'; usvlos cannot place it on the path")
-        p.add(lat, lon, line, index, cmd)
+        radius, hold = _waypoint_semantics(src, line, label, name, cmd, params)
+        p.add(lat, lon, line, index, cmd, radius, hold)
         return
     if cmd == 177:
-        target, times = jump if jump is not None else (None, None)
+        target, times = params[0], params[1]
         reason = (f"jump to item {_show_int(target)}, {_show_int(times)} time(s) (-1: for ever), is not "
                   "expanded: the path goes through the items once")
+        _warn_item(src, line, label, name, reason)
+    elif cmd == 178:
+        reason = ("not a navigation command: it changes a setting and adds no point; "
+                  + _change_speed(p, src, line, label, name, params))
     elif cmd > _NAV_LAST:
         reason = "not a navigation command: it changes a setting or triggers an action and adds no point"
         if has_pos and math.isfinite(lat) and math.isfinite(lon):
@@ -710,6 +843,9 @@ def _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, what, jum
         keep = tuple(sorted(set(commands) | {cmd}))
         reason = (f"the vehicle goes to {_fmt_ll(lat, lon)}, but only commands {tuple(sorted(commands))} "
                   f"become waypoints (commands={keep} keeps it as a plain waypoint)")
+        if cmd == 17:
+            _warn_item(src, line, label, name, "ArduPilot loiters here for ever: the items after it are "
+                       "never reached; usvlos skips it")
     p.skipped.append(Skipped(line, index, cmd, name, reason))
 
 
@@ -779,7 +915,7 @@ def _read_waypoints(src, text, commands):
             _set_home(p, src, ln, 0, lat, lon, cmd)
             continue
         _mission_item(p, src, ln, index, cmd, frame, lat, lon, commands, f"item {index}",
-                      jump=(vals[4], vals[5]))
+                      params=tuple(vals[4:8]))
     if expect == 0:
         raise ValueError(f"{_at(src, max(1, len(rows)))}: no mission items after the header (not even home)")
     return p
@@ -849,7 +985,7 @@ def _plan_simple(p, src, item, where, index, commands):
     lat = vals[0] if vals[0] is not None else 0.0
     lon = vals[1] if vals[1] is not None else 0.0
     _mission_item(p, src, line, index, cmd, frame, lat, lon, commands, where,
-                  jump=(_number(params[0]), _number(params[1])))
+                  params=tuple(_number(v) for v in params[:4]))
 
 
 def _old_plan_params(src, item, where, coord, params):
@@ -1281,6 +1417,11 @@ def _finish(src, p, turn_radius, origin, include_home):
         lons.insert(0, p.home[1])
         lines.insert(0, p.home[2])
         skipped = [s for s in skipped if s.name != "HOME"]
+    radii, holds = list(p.radii), list(p.hold)
+    speeds = [(c + int(include_home), v, ln) for c, v, ln in p.speeds]
+    if include_home:
+        radii.insert(0, math.nan)
+        holds.insert(0, 0.0)
     n = len(lats)
     if n < 2:
         if n == 0:
@@ -1312,6 +1453,7 @@ def _finish(src, p, turn_radius, origin, include_home):
         j = keep[-1]
         d = math.hypot(x[k] - x[j], y[k] - y[j])
         if d < MERGE_DISTANCE:
+            holds[j] += holds[k]          # arriving again at the same place: the holds add up
             index, cmd = items[k]
             skipped.append(Skipped(lines[k], index, cmd, "REPEAT",
                                    f"repeats the point of line {lines[j]} ({d * 100:.3g} cm away, "
@@ -1326,6 +1468,16 @@ def _finish(src, p, turn_radius, origin, include_home):
         skipped.sort(key=lambda r: r.line)
         la, lo, x, y = la[keep], lo[keep], x[keep], y[keep]
         lines = [lines[k] for k in keep]
+    radii = [radii[k] for k in keep]
+    hold = tuple((i, float(holds[k])) for i, k in enumerate(keep) if holds[k] > 0.0)
+    schedule = {}
+    for c, v, ln in speeds:
+        i = bisect_left(keep, c)          # the first kept point read after the item
+        if i >= len(keep):
+            warnings.warn(f"{_at(src, ln)}: DO_CHANGE_SPEED after the last waypoint: no leg is left to "
+                          "drive at that speed; not honoured", UserWarning, stacklevel=3)
+            continue
+        schedule[i] = v                   # a later change at the same waypoint overrides
     err, k = flat_frame_error(x, y)
     if err > FLAT_FRAME_WARN:
         r = math.hypot(x[k], y[k])
@@ -1336,4 +1488,5 @@ def _finish(src, p, turn_radius, origin, include_home):
                       UserWarning, stacklevel=3)
     return Mission(points=np.column_stack([x, y]), latlon=np.column_stack([la, lo]), origin=(lat0, lon0),
                    source=src, lines=np.array(lines, dtype=np.int64), skipped=tuple(skipped), home=home,
-                   turn_radius=turn_radius, format=p.fmt)
+                   turn_radius=turn_radius, format=p.fmt, acceptance_radii=np.array(radii, dtype=np.float64),
+                   speed_schedule=tuple(sorted(schedule.items())), holds=hold)

@@ -46,10 +46,11 @@ STYLE = str(Path(__file__).with_name("paper.mplstyle"))
 COLUMN, DOUBLE = 3.5, 7.16
 
 #: each law's colour, the same in every figure, animation and command-line plot: the paper's
-#: three laws in a qualitative palette, the baselines in blues, Nelson's field in pink
+#: three laws in a qualitative palette, the baselines in blues, Nelson's field in pink,
+#: ArduPilot's L1 in brown
 LAW_COLORS = {"los": "#a6cee3", "ilos": "#6baed6", "alos": "#2171b5",
               "tlos": "#1b9e77", "vfilos": "#d95f02", "vfalos": "#7570b3",
-              "nelson": "#e7298a"}
+              "nelson": "#e7298a", "l1": "#a6761d"}
 #: each law's line style (``Axes.plot`` keywords): the baselines dotted and dashed, VFILOS
 #: dashed and drawn on top of a wider solid VFALOS (the two often coincide, and both show)
 LAW_STYLES = {
@@ -60,12 +61,13 @@ LAW_STYLES = {
     "vfalos": dict(color=LAW_COLORS["vfalos"], ls="-", lw=1.6),
     "vfilos": dict(color=LAW_COLORS["vfilos"], ls=(0, (3, 2)), lw=0.9),
     "nelson": dict(color=LAW_COLORS["nelson"], ls=(0, (1, 1, 3, 1)), lw=0.9),
+    "l1": dict(color=LAW_COLORS["l1"], ls=(0, (4, 1, 1, 1)), lw=0.9),
 }
 #: the laws' names as figures print them
 LAW_LABELS = {"los": "LOS", "ilos": "ILOS", "alos": "ALOS", "tlos": "TLOS", "vfilos": "VFILOS",
-              "vfalos": "VFALOS", "nelson": "Nelson"}
+              "vfalos": "VFALOS", "nelson": "Nelson", "l1": "L1"}
 #: the order in which lines are drawn (VFILOS after VFALOS: dashed over solid)
-DRAW_ORDER = ("los", "ilos", "alos", "tlos", "nelson", "vfalos", "vfilos")
+DRAW_ORDER = ("los", "ilos", "alos", "tlos", "nelson", "l1", "vfalos", "vfilos")
 #: styles of laws not in the palette (a user's), by their position among the unknown ones
 _OTHER_STYLES = tuple(dict(color="k", ls=ls, lw=1.0) for ls in ("-", "--", ":", "-."))
 

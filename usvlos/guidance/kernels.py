@@ -30,7 +30,14 @@ __all__ = [
     "nelson_orbit_course",
     "speed_law",
     "lenes_speed_law",
+    "l1_distance",
+    "l1_course",
+    "l1_lateral_acceleration",
 ]
+
+#: ArduPilot's bounds in ``AP_L1_Control::update_waypoint``: the sine of the capture angle
+#: Nu1 (45 deg), the smallest ground speed and L1 distance (m/s, m), the bound of Nu.
+L1_SINE_CAPTURE, L1_U_MIN, L1_DIST_MIN, L1_NU_MAX = 0.7071, 0.1, 0.1, 1.5708
 
 
 def los_heading(gamma_p, y_e, delta):
@@ -238,6 +245,59 @@ def lenes_speed_law(y_e, chi_err, u_max, u_min, y_max, chi_max):
     return np.maximum(u_max * (1.0 - np.abs(y_e) / y_max - np.abs(chi_err) / chi_max), u_min)
 
 
+def l1_distance(U, period, damping):
+    """ArduPilot's L1 distance ``L1 = damping period U / pi`` (m), with the ground speed ``U``
+    taken as at least 0.1 m/s (``AP_L1_Control::update_waypoint``).
+
+    Examples
+    --------
+    >>> print(f"{l1_distance(1.5, 20.0, 0.75):.4f}")
+    7.1620
+    """
+    return damping * period * np.maximum(U, L1_U_MIN) / np.pi
+
+
+def l1_course(gamma_p, y_e, U, period, damping, xtrack_i=0.0):
+    """The bearing of ArduPilot's L1 point: ``chi_d = gamma_p + Nu1 + xtrack_i``.
+
+    ``sin Nu1 = -y_e / max(L1, 0.1)`` limited to ``+-0.7071`` (a 45 deg capture angle);
+    ArduPilot's cross-track error ``A_air % AB`` is ``-y_e`` in usvlos' sign (``y_e > 0``
+    to starboard). ``xtrack_i`` is the cross-track integrator (``NAVL1_XTRACK_I``), rad.
+
+    Examples
+    --------
+    >>> print(f"{np.rad2deg(l1_course(0.0, 3.0, 1.5, 20.0, 0.75)):.3f}")
+    -24.764
+    >>> print(f"{np.rad2deg(l1_course(0.0, 30.0, 1.5, 20.0, 0.75)):.3f}")   # capture limit
+    -44.999
+    """
+    L1 = np.maximum(damping * period * np.maximum(U, L1_U_MIN) / np.pi, L1_DIST_MIN)
+    sine = np.minimum(np.maximum(-y_e / L1, -L1_SINE_CAPTURE), L1_SINE_CAPTURE)
+    return gamma_p + np.arcsin(sine) + xtrack_i
+
+
+def l1_lateral_acceleration(gamma_p, y_e, chi, U, period, damping, xtrack_i=0.0):
+    """ArduPilot's L1 lateral acceleration on a straight leg, ``a = 4 damping^2 U^2 sin(Nu) / L1``
+    (m/s^2, ``> 0`` turning to starboard), and ``Nu`` (rad).
+
+    ``Nu = Nu1 + Nu2``: ``Nu1`` the angle of the L1 point from the leg (:func:`l1_course`),
+    ``Nu2 = atan2(sin(gamma_p - chi), cos(gamma_p - chi))`` the angle of the leg from the
+    course over ground ``chi``; ``Nu`` is limited to ``+-pi/2`` (1.5708). The turn rate it
+    asks for is ``a / U = 4 pi damping sin(Nu) / period``, whatever the speed.
+
+    Examples
+    --------
+    >>> a, nu = l1_lateral_acceleration(0.0, 3.0, 0.0, 1.5, 20.0, 0.75)
+    >>> print(f"{a:.4f} m/s^2, Nu = {np.rad2deg(nu):.3f} deg")
+    -0.2961 m/s^2, Nu = -24.764 deg
+    """
+    nu1 = l1_course(gamma_p, y_e, U, period, damping, xtrack_i) - gamma_p
+    nu = nu1 + np.arctan2(np.sin(gamma_p - chi), np.cos(gamma_p - chi))
+    nu = np.minimum(np.maximum(nu, -L1_NU_MAX), L1_NU_MAX)
+    Ug = np.maximum(U, L1_U_MIN)
+    return 4.0 * damping * damping * Ug * Ug / l1_distance(U, period, damping) * np.sin(nu), nu
+
+
 _nj = numba.njit(cache=True, inline="always")
 _los = _nj(los_heading)
 _ilos = _nj(ilos_heading)
@@ -250,3 +310,5 @@ _nelson_line = _nj(nelson_line_course)
 _nelson_orbit = _nj(nelson_orbit_course)
 _speed_law = _nj(speed_law)
 _lenes_speed_law = _nj(lenes_speed_law)
+_l1_distance = _nj(l1_distance)
+_l1_course = _nj(l1_course)

@@ -17,6 +17,7 @@ from usvlos.guidance.kernels import (
     _alos_rate,
     _ilos,
     _ilos_rate,
+    _l1_course,
     _los,
     _nelson_line,
     _nelson_orbit,
@@ -26,7 +27,7 @@ from usvlos.guidance.kernels import (
 )
 from usvlos.guidance.law import LAWS, GuidanceLaw, make_law, param, register
 
-__all__ = ["LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "BUILTIN_LAWS",
+__all__ = ["LOS", "ILOS", "ALOS", "TLOS", "VFILOS", "VFALOS", "Nelson", "L1", "BUILTIN_LAWS",
            # re-exported from usvlos.guidance.law for the modules that import them from here
            "LAWS", "GuidanceLaw", "make_law"]
 
@@ -269,7 +270,74 @@ class Nelson(GuidanceLaw):
         return psi_d, chi_d, g.y_e
 
 
+_XTRACK_I_BAND = math.radians(5.0)
+
+
+@dataclass(frozen=True, eq=False)
+class L1(GuidanceLaw):
+    """ArduPilot's L1 controller as a heading law (Park, Deyst and How 2004, as ArduPilot
+    implements it in ``libraries/AP_L1_Control/AP_L1_Control.cpp``, ``update_waypoint``,
+    read at commit 002d3f08f63dbab209b7afd9c8098a9550f471e3; its Rover and boats steered
+    with it before the S-curve navigator).
+
+    ArduPilot computes the L1 distance ``L1 = damping period U / pi`` (``NAVL1_DAMPING``,
+    ``NAVL1_PERIOD``, ``U`` the ground speed, at least 0.1 m/s), the angle ``Nu1`` of the
+    L1 point from the leg, ``sin Nu1 = -y_e / L1`` limited to 45 deg, plus the cross-track
+    integrator (``NAVL1_XTRACK_I``: ``Nu1 gain`` integrated while ``|Nu1| < 5 deg``, kept
+    in ``+-0.1`` rad), and asks for the lateral acceleration
+    ``a = 4 damping^2 U^2 sin(Nu) / L1`` with ``Nu = Nu1 + Nu2`` (``Nu2`` the angle of the
+    leg from the velocity over ground, ``|Nu| <= pi/2``); Rover's steering controller
+    turns ``a`` into the turn rate ``a / U = 4 pi damping sin(Nu) / period``, which a rate
+    PID follows (:func:`usvlos.guidance.kernels.l1_lateral_acceleration` computes ``a``).
+
+    In usvlos the law returns the course of the L1 point, ``chi_d = gamma_p + Nu1``
+    (:func:`usvlos.guidance.kernels.l1_course`), and the heading ``psi_d = chi_d - beta_c``
+    that gives that course over ground; the usvlos autopilot's heading loop
+    ``r_d = k_psi ssa(psi_d - psi)`` (clipped to ``r_max``) stands in for ArduPilot's
+    ``r = 4 pi damping sin(Nu) / period``: the two agree to first order in ``Nu`` when
+    ``k_psi = 4 pi damping / period`` (0.471 rad/s at the defaults; the Otter's designed
+    ``k_psi`` is 0.50). ArduPilot's other branches of ``update_waypoint`` (steering to the
+    leg's start when behind it, to its end when 3 s past it) and its ``_prevent_indecision``
+    are not modelled: usvlos follows the path by its closest point, where neither arises.
+
+    Defaults are ``AP_L1_Control``'s (``PERIOD`` 20 s, ``DAMPING`` 0.75, ``XTRACK_I``
+    0.02).
+
+    Examples
+    --------
+    >>> law = L1(period=10.0)
+    >>> psi_d = law.state().update(gamma_p=0.0, kappa=0.0, y_e=2.0, U=1.5, dt=0.1)
+    >>> print(f"L1 = {0.75 * 10.0 * 1.5 / math.pi:.3f} m, psi_d = {math.degrees(psi_d):.2f} deg")
+    L1 = 3.581 m, psi_d = -33.95 deg
+    """
+
+    period: float = param(20.0, low=0.0, low_open=True, doc="L1 period NAVL1_PERIOD, s")
+    damping: float = param(0.75, low=0.0, low_open=True, doc="L1 damping ratio NAVL1_DAMPING")
+    xtrack_i: float = param(0.02, low=0.0, doc="cross-track integrator gain NAVL1_XTRACK_I, 1/s")
+    states = ("nu_i",)
+
+    @staticmethod
+    def heading(p, x, g):
+        chi_d = _l1_course(g.gamma_p, g.y_e, g.U, p.period, p.damping, x.nu_i)
+        return chi_d - g.beta_c, chi_d, g.y_e
+
+    @staticmethod
+    def rates(p, x, g):
+        nu1 = _l1_course(g.gamma_p, g.y_e, g.U, p.period, p.damping, 0.0) - g.gamma_p
+        if abs(nu1) < _XTRACK_I_BAND:
+            return nu1 * p.xtrack_i
+        return 0.0
+
+    @staticmethod
+    def limits(p):
+        return ((-0.1, 0.1),)
+
+
 #: the laws of the package, registered by name
 BUILTIN_LAWS = (LOS, ILOS, ALOS, TLOS, VFILOS, VFALOS, Nelson)
 for _cls in BUILTIN_LAWS:
     register(_cls)
+#: ArduPilot's L1 controller, a baseline: registered by name ("l1") like the laws above, but
+#: not (yet) among BUILTIN_LAWS, whose members each have stored reference runs
+#: (``tests/fixtures/reference_runs.npz``)
+register(L1)

@@ -42,3 +42,28 @@ def test_overshoot_falls_as_the_rate_limit_rises():
     got = t[~t.design].pivot(index="r_max_deg", columns="law", values="mean_overshoot")
     np.testing.assert_allclose(got.l1.to_numpy()[:4], [14.84, 9.44, 6.60, 3.41], atol=0.15)
     np.testing.assert_allclose(got.vfalos.to_numpy()[:4], [12.72, 8.94, 6.30, 3.30], atol=0.15)
+
+
+def test_turn_rate_limits_by_hand():
+    import math
+
+    from usvlos.control import default_controller
+    from usvlos.vessels import Otter
+
+    # 0.6 g at 1.5 m/s: 0.6 * 9.80665 / 1.5 = 3.92266 rad/s; the g limit is at least 0.1 g
+    assert ap.turn_rate_limit(1.5) == pytest.approx(3.92266, abs=1e-5)
+    assert ap.turn_rate_limit(2.0, turn_max_g=0.0) == pytest.approx(0.1 * 9.80665 / 2.0, rel=1e-12)
+    # ... and never below 1 deg/s (at 100 m/s, 0.1 g gives 0.56 deg/s)
+    assert ap.turn_rate_limit(100.0, turn_max_g=0.1) == pytest.approx(math.radians(1.0), rel=1e-12)
+    assert ap.turn_rate_limit(1.5, str_rat_max_deg=45.0) == pytest.approx(math.radians(45.0), rel=1e-12)
+    assert ap.turn_rate_limit(-1.5, str_rat_max_deg=500.0) == pytest.approx(3.92266, abs=1e-5)
+    for kw, match in [(dict(speed=0.0), "speed=0.0"), (dict(speed=1.0, turn_max_g=-0.1), "must be >= 0"),
+                      (dict(speed=1.0, str_rat_max_deg=float("nan")), "str_rat_max_deg=nan must be finite")]:
+        with pytest.raises(ValueError, match=match.replace("must be finite", "must be a finite number")):
+            ap.turn_rate_limit(**kw)
+    c = ap.ardupilot_controller(Otter(), str_rat_max_deg=45.0, str_acc_max_deg=90.0)
+    base = default_controller(Otter())
+    assert c.r_max == pytest.approx(math.radians(45.0)) and c.r_acc == pytest.approx(math.radians(90.0))
+    assert (c.k_psi, c.kp_r, c.ki_r, c.ff_r1) == (base.k_psi, base.kp_r, base.ki_r, base.ff_r1)
+    with pytest.raises(ValueError, match=r"str_acc_max_deg=0 must be > 0 deg/s\^2"):
+        ap.ardupilot_controller(Otter(), str_acc_max_deg=0)

@@ -41,8 +41,8 @@ import numpy as np
 
 from usvlos._lazy import pandas as pd
 
-__all__ = ["ISSUE_32917", "RATES_DEG", "square_mission", "corner_overshoot",
-           "overshoot_vs_rate_limit"]
+__all__ = ["ISSUE_32917", "RATES_DEG", "GRAVITY", "square_mission", "corner_overshoot",
+           "overshoot_vs_rate_limit", "turn_rate_limit", "ardupilot_controller"]
 
 #: Cross-track overshoot after a turn (m) by ``ATC_STR_RAT_MAX`` (deg/s), as reported in
 #: ArduPilot issue 32917 (a Rover with S-curves, 2026-04-26).
@@ -50,6 +50,63 @@ ISSUE_32917 = {45.0: 1.8, 90.0: 0.52, 180.0: 0.42}
 #: The turn-rate limits of the sweep (deg/s): three below the Otter's own limit, then those
 #: of the issue and one between.
 RATES_DEG = (5.0, 10.0, 15.0, 45.0, 90.0, 135.0, 180.0)
+#: ArduPilot's ``GRAVITY_MSS``, m/s^2.
+GRAVITY = 9.80665
+
+
+def turn_rate_limit(speed, str_rat_max_deg=0.0, turn_max_g=0.6):
+    """ArduPilot Rover's limit of the desired turn rate (rad/s) at a forward speed.
+
+    ``ATC_STR_RAT_MAX`` (deg/s, 0: no limit) and the lateral-acceleration limit
+    ``ATC_TURN_MAX_G`` (at least 0.1 g): ``r <= max(G g / |U|, 1 deg/s)`` (ArduPilot pull
+    request 17152, "Rover: limit all turn rates to ATC_TURN_MAX_G"; ``AR_AttitudeControl``'s
+    ``get_turn_lat_accel_max`` and ``get_steering_out_rate``).
+
+    Examples
+    --------
+    >>> print(f"{math.degrees(turn_rate_limit(1.5)):.1f} deg/s")     # 0.6 g at 1.5 m/s
+    224.8 deg/s
+    >>> print(f"{math.degrees(turn_rate_limit(1.5, str_rat_max_deg=45.0)):.1f} deg/s")
+    45.0 deg/s
+    """
+    for name, v in (("speed", speed), ("str_rat_max_deg", str_rat_max_deg), ("turn_max_g", turn_max_g)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{name}={v!r} must be a finite number")
+    if str_rat_max_deg < 0.0 or turn_max_g < 0.0:
+        raise ValueError(f"str_rat_max_deg={str_rat_max_deg!r} and turn_max_g={turn_max_g!r} must "
+                         "be >= 0")
+    if speed == 0.0:
+        raise ValueError("speed=0.0: the lateral-acceleration limit needs a forward speed != 0")
+    r = max(max(turn_max_g, 0.1) * GRAVITY / abs(speed), math.radians(1.0))
+    if str_rat_max_deg > 0.0:
+        r = min(r, math.radians(str_rat_max_deg))
+    return r
+
+
+def ardupilot_controller(vessel, speed=1.5, str_rat_max_deg=0.0, turn_max_g=0.6,
+                         str_acc_max_deg=None):
+    """The vessel's designed autopilot (:func:`usvlos.control.default_controller`) with
+    ArduPilot Rover's turn-rate limits: ``r_max`` from :func:`turn_rate_limit` at the cruise
+    ``speed`` (the usvlos autopilot's limit is constant, so the speed-dependent g limit is
+    taken at that speed), and ``r_acc`` from ``ATC_STR_ACC_MAX`` (deg/s^2) if given.
+
+    Examples
+    --------
+    >>> from usvlos.vessels import Otter
+    >>> c = ardupilot_controller(Otter(), str_rat_max_deg=90.0, str_acc_max_deg=120.0)
+    >>> print(f"{math.degrees(c.r_max):.1f} {math.degrees(c.r_acc):.1f}")
+    90.0 120.0
+    """
+    from usvlos.control import default_controller
+
+    changes = dict(r_max=turn_rate_limit(speed, str_rat_max_deg, turn_max_g))
+    if str_acc_max_deg is not None:
+        if not (isinstance(str_acc_max_deg, (int, float)) and math.isfinite(str_acc_max_deg)
+                and str_acc_max_deg > 0):
+            raise ValueError(f"str_acc_max_deg={str_acc_max_deg!r} must be > 0 deg/s^2 (or None: "
+                             "the design's r_acc)")
+        changes["r_acc"] = math.radians(str_acc_max_deg)
+    return dataclasses.replace(default_controller(vessel), **changes)
 
 
 def square_mission(side=50.0):
@@ -126,9 +183,10 @@ def overshoot_vs_rate_limit(laws=None, rates_deg=RATES_DEG, *, vessel=None, side
 
     Each law is simulated from the origin, on the first leg at speed, once per limit in
     ``rates_deg`` and once with the vessel's designed autopilot as it is (``design``); a
-    limit replaces ``r_max`` of the designed autopilot
-    (:func:`usvlos.control.default_controller`) and nothing else. The autopilot is one per
-    batch in usvlos, so each (law, limit) is a batch of its own.
+    limit is ``ATC_STR_RAT_MAX`` with the default ``ATC_TURN_MAX_G`` (0.6 g, 225 deg/s at
+    1.5 m/s: it does not bind) in :func:`ardupilot_controller`, which replaces ``r_max`` of
+    the designed autopilot and nothing else. The autopilot is one per batch in usvlos, so
+    each (law, limit) is a batch of its own.
 
     Parameters
     ----------
@@ -175,7 +233,7 @@ def overshoot_vs_rate_limit(laws=None, rates_deg=RATES_DEG, *, vessel=None, side
     path = square_mission(side)
     base = default_controller(vessel)
     limits = [(math.degrees(base.r_max), True, base)] + [
-        (r, False, dataclasses.replace(base, r_max=math.radians(r))) for r in rates]
+        (r, False, ardupilot_controller(vessel, speed, str_rat_max_deg=r)) for r in rates]
     duration = dt * math.ceil((4.0 * side / speed + 60.0) / dt / 10.0) * 10.0
     rows = []
     for name, law in laws.items():

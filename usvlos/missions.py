@@ -83,7 +83,7 @@ kept on the :class:`Mission` as plain data:
   the default; param 3 throttle) in ``Mission.speed_schedule``: the speed applies from
   the next waypoint on, as the command runs when the previous waypoint is reached.
 
-What usvlos cannot honour is reported with a :class:`UserWarning` naming the line and the
+What usvlos cannot honour is reported with a ``UserWarning`` naming the line and the
 item number: a throttle change, a climb or descent speed, a speed that is not > 0, -1 or
 -2, a speed change after the last waypoint, ``DO_JUMP`` (not expanded),
 ``NAV_LOITER_UNLIM`` (the vehicle stays for ever, whether kept or skipped) and

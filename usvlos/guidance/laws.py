@@ -288,10 +288,10 @@ class L1(GuidanceLaw):
     ``a = 4 damping^2 U^2 sin(Nu) / L1`` with ``Nu = Nu1 + Nu2`` (``Nu2`` the angle of the
     leg from the velocity over ground, ``|Nu| <= pi/2``); Rover's steering controller
     turns ``a`` into the turn rate ``a / U = 4 pi damping sin(Nu) / period``, which a rate
-    PID follows (:func:`usvlos.guidance.kernels.l1_lateral_acceleration` computes ``a``).
+    PID follows (:func:`usvlos.guidance.l1_lateral_acceleration` computes ``a``).
 
     In usvlos the law returns the course of the L1 point, ``chi_d = gamma_p + Nu1``
-    (:func:`usvlos.guidance.kernels.l1_course`), and the heading ``psi_d = chi_d - beta_c``
+    (:func:`usvlos.guidance.l1_course`), and the heading ``psi_d = chi_d - beta_c``
     that gives that course over ground; the usvlos autopilot's heading loop
     ``r_d = k_psi ssa(psi_d - psi)`` (clipped to ``r_max``) stands in for ArduPilot's
     ``r = 4 pi damping sin(Nu) / period``: the two agree to first order in ``Nu`` when

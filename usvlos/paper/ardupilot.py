@@ -11,7 +11,7 @@ outside of each corner measured on the leg after it (:func:`corner_overshoot`).
 
 What differs from the reported rover: the vessel is the Otter (a 2 m catamaran whose two
 propellers, not a steering servo, limit how fast it turns: its largest steady yaw rate,
-:attr:`usvlos.vessels.Vessel3DOF.max_yaw_rate`, is 20.4 deg/s, and the designed autopilot's
+``Vessel3DOF.max_yaw_rate``, is 20.4 deg/s, and the designed autopilot's
 ``r_max`` is 22.9 deg/s; a limit above what the propellers can give does not bind, and the
 table's ``r_peak_deg`` column shows how fast the boat really turned). So the sweep also
 covers limits below the Otter's own (5, 10 and 15 deg/s, :data:`RATES_DEG`), where the

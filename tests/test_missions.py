@@ -475,6 +475,24 @@ def test_item_semantics_refused(tmp_path, row, match):
         load(wpl(tmp_path, ROWS[0], row))
 
 
+def test_mission_radii_and_speeds(tmp_path):
+    f = wpl(tmp_path,
+            wp_row(1, 31.118, 120.968, p=(0, 3.5, 0, 0)),
+            wp_row(2, 0, 0, cmd=178, frame=2, p=(1, 2.5, -1, 0)),
+            wp_row(3, 31.119, 120.968),
+            wp_row(4, 0, 0, cmd=178, frame=2, p=(1, -2, -1, 0)),
+            wp_row(5, 31.119, 120.969, p=(0, 1.2, 0, 0)),
+            wp_row(6, 31.118, 120.969))
+    m = load(f)
+    np.testing.assert_array_equal(m.radii(2.0), [3.5, 2.0, 1.2, 2.0])
+    np.testing.assert_array_equal(m.speeds(1.0), [1.0, 2.5, 1.0, 1.0])     # -2: back to cruise
+    for bad in (0.0, -1.0, float("nan"), True, "2"):
+        with pytest.raises(ValueError, match=r"default=.* must be a finite number > 0"):
+            m.radii(bad)
+        with pytest.raises(ValueError, match=r"cruise=.* must be a finite number > 0"):
+            m.speeds(bad)
+
+
 def test_mission_semantics_validated():
     xy = np.array([(0.0, 0.0), (100.0, 0.0), (100.0, 50.0)])
     lat, lon = to_geodetic(xy[:, 0], xy[:, 1], origin=LAKE)

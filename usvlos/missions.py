@@ -478,6 +478,13 @@ class Skipped(NamedTuple):
     reason: str
 
 
+def _finite_positive(name, value):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name}={value!r} must be a finite number > 0")
+    return float(value)
+
+
 def _pairs(name, pairs, n, what, nan=False):
     """``(k, value)`` pairs with k increasing in [0, n) and value > 0 (or NaN if allowed)."""
     try:
@@ -661,6 +668,38 @@ class Mission:
         if turn_radius is _MISSION:
             return self._path
         return self._build(turn_radius)
+
+    def radii(self, default):
+        """The acceptance radius of each point (m): the item's own, ``default`` where it says
+        0 (the vehicle's default: ArduPilot's ``WP_RADIUS``, 2 m unless set).
+
+        Examples
+        --------
+        >>> m = Mission(points=[(0.0, 0.0), (100.0, 0.0)], latlon=[(31.12, 120.971), (31.1209, 120.971)],
+        ...             origin=(31.12, 120.971), source="by hand", lines=[1, 2],
+        ...             acceptance_radii=[np.nan, 5.0])
+        >>> m.radii(2.0).tolist()
+        [2.0, 5.0]
+        """
+        d = _finite_positive("default", default)
+        return np.where(np.isnan(self.acceptance_radii), d, self.acceptance_radii)
+
+    def speeds(self, cruise):
+        """The desired speed on the way to each point (m/s): ``cruise`` (the vehicle's
+        default) until the first entry of ``speed_schedule``, then each entry's speed
+        from its waypoint on (NaN entries: back to ``cruise``).
+
+        Examples
+        --------
+        >>> m = load(EXAMPLE_DIR / "lake.waypoints")
+        >>> m.speeds(2.0).tolist()
+        [2.0, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5]
+        """
+        c = _finite_positive("cruise", cruise)
+        out = np.full(self.points.shape[0], c)
+        for k, v in self.speed_schedule:
+            out[k:] = c if math.isnan(v) else v
+        return out
 
     def to_frame(self) -> pd.DataFrame:
         """The points as a table: ``line, lat, lon, x, y``.

@@ -25,8 +25,15 @@ def test_corner_overshoot_by_hand():
 def test_overshoot_falls_as_the_rate_limit_rises():
     """The trend of ArduPilot issue 32917, where the limit binds on the Otter (below its own
     20.4 deg/s); above it the propellers, not the limit, set the turn: flat."""
+    import math
+
+    from usvlos.vessels import Otter
+
+    # the numbers the module's docstring gives: the Otter's own limit and the designed r_max
+    assert math.degrees(Otter().max_yaw_rate) == pytest.approx(20.43, abs=0.01)
     t = ap.overshoot_vs_rate_limit(rates_deg=(5.0, 10.0, 15.0, 45.0, 180.0), side=40.0)
     assert t.law.tolist() == ["l1"] * 6 + ["vfalos"] * 6
+    assert t[t.design].r_max_deg.tolist() == pytest.approx([22.918312] * 2, abs=1e-6)
     for law, d in t.groupby("law", sort=False):
         d = d[~d.design]
         over = d.mean_overshoot.to_numpy()

@@ -89,7 +89,9 @@ def test_bad_parameters(kw, match):
         L1(**kw)
 
 
+@pytest.mark.slow
 def test_check_law():
+    """Compiled and replayed in Python on the kinematic boat, like the built-in laws."""
     check_law(L1)
 
 

@@ -79,6 +79,20 @@ def test_law_heading_and_integrator():
     assert a == pytest.approx(-b, abs=1e-15) and a < 0.0
 
 
+def test_heading_loop_stands_in_for_the_rate_demand():
+    """docs/theory.md section 3.10: ArduPilot's a / U = (4 pi damping / period) sin(Nu) is the
+    usvlos heading loop k_psi Nu to first order when k_psi = 4 pi damping / period."""
+    from usvlos.control import default_controller
+
+    k_eq = 4 * math.pi * 0.75 / 20.0
+    assert k_eq == pytest.approx(0.4712, abs=1e-4)
+    assert default_controller(ul.vessels.Otter()).k_psi == pytest.approx(0.50, abs=0.005)
+    for nu in (1e-3, 1e-2):                          # a small course error nu: the two agree
+        a, got = l1_lateral_acceleration(0.0, 0.0, -nu, 1.5, 20.0, 0.75)
+        assert got == pytest.approx(nu, rel=1e-12)
+        assert a / 1.5 == pytest.approx(k_eq * nu, rel=nu ** 2)
+
+
 @pytest.mark.parametrize("kw, match", [
     (dict(period=0.0), r"period=0.0 must be > 0 \(L1\)"),
     (dict(damping=-0.7), r"damping=-0.7 must be > 0 \(L1\)"),

@@ -301,7 +301,7 @@ class L1(GuidanceLaw):
     are not modelled: usvlos follows the path by its closest point, where neither arises.
 
     Defaults are ``AP_L1_Control``'s (``PERIOD`` 20 s, ``DAMPING`` 0.75, ``XTRACK_I``
-    0.02).
+    0.02). The formulas in usvlos' signs: ``docs/theory.md`` section 3.10.
 
     Examples
     --------

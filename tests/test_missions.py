@@ -385,7 +385,9 @@ def test_waypoints_other_commands(tmp_path):
 # ----------------------------------------------------------------------------
 def test_item_semantics_shipped():
     for f in (WPL, PLAN):
-        m = load(f)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")         # the shipped missions hold nothing unhonoured
+            m = load(f)
         np.testing.assert_array_equal(m.acceptance_radii, np.full(8, 2.0))   # param 2 = 2 m each
         assert m.speed_schedule == ((1, 1.5),) and m.holds == ()
         assert not m.acceptance_radii.flags.writeable

@@ -27,6 +27,8 @@ NUMBER = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?|\d+e[-+]?\d+")
 #: the rows judged over families (their index in the table)
 FAMILY_ROWS = {"accuracy_vs_tlos": 6, "accuracy_vs_tlos_feedforward": 7,
                "accuracy_vs_vfilos": 8, "accuracy_straight": 9}
+#: the disturbance-rejection rows, each judged over a family of its own (notebook 08's setups)
+REJECTION_ROWS = {"rejection_periodic": 10, "rejection_steps": 11, "rejection_strong": 12}
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +62,17 @@ def test_family_rows_name_declared_families_of_at_least_50_pairs(tracked):
         assert fams == list(cl.FAMILY_ROWS[key]["families"])
         assert int(tracked.loc[i, "n"]) == sum(names[f].size for f in fams) >= 50
         assert re.search(r"[-+]\d+\.\d % \[-?\d+\.\d, -?\d+\.\d\]", tracked.loc[i, "effect"])
+
+
+def test_every_family_row_rests_on_at_least_50_pairs_and_shows_its_effect(tracked):
+    for key, i in {**FAMILY_ROWS, **REJECTION_ROWS}.items():
+        assert int(tracked.loc[i, "n"]) >= 50, key
+        assert tracked.loc[i, "effect"].strip(), key
+    for key in ("rejection_periodic", "rejection_steps"):
+        n = int(tracked.loc[REJECTION_ROWS[key], "n"])
+        assert f"n = {n})" in tracked.loc[REJECTION_ROWS[key], "evidence"], key
+    assert int(tracked.loc[REJECTION_ROWS["rejection_strong"], "n"]) == (
+        len(cl._STRONG_SPEEDS) * len(cl._STRONG_DIRECTIONS) * len(cl._ZETAS))
 
 
 def test_no_fixed_result_words(tracked):
@@ -185,12 +198,19 @@ def test_a_changed_number_changes_the_evidence_and_the_verdict():
     assert cl._family_row("c", {"tlos": tie}, "", ("circles",), 1)["verdict"] == "tie"
 
 
-def test_ratio_words_follow_the_ratios():
-    assert cl._ratio_finding(0.99, 1.005) == "a tie (within +/-1 %)"
-    assert cl._ratio_finding(1.02, 1.3) == "VFILOS better throughout"
-    assert cl._ratio_finding(0.8, 0.9) == "VFALOS better throughout"
-    assert cl._ratio_verdict({"a": (0.8, 0.9), "b": (1.1, 1.2)})[0] == "depends on the regime"
-    assert cl._ratio_verdict({"a": (1.05, 1.1), "b": (0.995, 1.012)})[0] == "refuted"
+def test_rejection_rows_follow_their_paired_numbers():
+    # synthetic paired tables: VFALOS 10 % better on one sub-family and 10 % worse on
+    # another depends on the regime; worse on one and equal on the other is refuted
+    tab = pd.DataFrame({"rms_A": [0.9] * 30 + [1.1] * 30, "rms_I": [1.0] * 60})
+    groups = ["a"] * 30 + ["b"] * 30
+    overall, subs = cl._paired_rejection(tab, groups)
+    row = cl._rejection_row("c", "Family", overall, subs, "nb", "f")
+    assert row["verdict"] == "depends on the regime" and row["n"] == "60"
+    assert "better in a (-10.0 %); worse in b (+10.0 %)" in row["evidence"].lower()
+    tab2 = tab.assign(rms_A=[1.0] * 30 + [1.1] * 30)
+    row2 = cl._rejection_row("c", "Family", *cl._paired_rejection(tab2, groups), "nb", "f")
+    assert row2["verdict"] == "refuted" and row2["evidence"] != row["evidence"]
+    assert row2["effect"] == cl._paired_rejection(tab2, groups)[0].short()
 
 
 def test_render_markdown_escapes_pipes_and_checks_verdicts():

@@ -124,20 +124,48 @@ def _nominal_circle(radius=10.0, current=0.0, start=5.0):
 _CIRCLE20 = (20.0, 0.3, 10.0)
 
 
-#: the circle radii of the periodic-disturbance row, m
-_PERIODIC_RADII = (5.0, 10.0, 40.0)
+#: the disturbance-rejection families (gains by damping ratio, notebook 08): circles on the
+#: Otter (radii, m, x current speeds, m/s), rotating currents on the nominal model and the Otter
+#: (periods, s, x speeds, m/s), steps of the current on the Otter (the speed after, m/s, x the
+#: direction after, deg; before: 0.3 m/s towards 60 deg), each for both damping ratios
+_PERIODIC_RADII = (5.0, 10.0, 20.0, 40.0)
+_PERIODIC_CURRENTS = (0.2, 0.3, 0.4, 0.5, 0.6)
+_ROTATING_PERIODS = (300.0, 600.0)
+_ROTATING_SPEEDS = (0.3, 0.5)
+_STEP_SPEEDS = (0.1, 0.3, 0.5, 0.7, 0.9)
+_STEP_DIRECTIONS = (-90.0, -60.0, -30.0, 0.0, 30.0)
+_ZETAS = (1.0, 0.5)
 
 
 @functools.cache
 def _adaptation_regimes():
+    """The paired VFALOS / VFILOS tables (:func:`usvlos.paper.adaptation.compare`) of the
+    circles, the rotating currents (nominal model, Otter) and the current steps; each ``case``
+    names one scenario (a few seconds warm: one batch per radius, period and step direction)."""
     from usvlos.paper import adaptation as ad
     otter, kin = Otter(), Kinematic()
-    circ, _ = ad.circles(otter, radii=list(_PERIODIC_RADII), current_speeds=[0.3, 0.6],
-                         zetas=[1.0, 0.5])
-    rot_k, _ = ad.rotating_current(kin, periods=[300.0, 600.0], zetas=[1.0, 0.5])
-    rot_o, _ = ad.rotating_current(otter, periods=[600.0], zetas=[1.0, 0.5])
-    step, _ = ad.step_change(otter, speeds_after=[0.3, 0.9], zetas=[1.0, 0.5])
-    return (ad.compare(circ), ad.compare(rot_k), ad.compare(rot_o), ad.compare(step))
+    circ, _ = ad.circles(otter, radii=list(_PERIODIC_RADII),
+                         current_speeds=list(_PERIODIC_CURRENTS), zetas=list(_ZETAS))
+    rot = {}
+    for name, vessel in (("kin", kin), ("otter", otter)):
+        frames = []
+        for sp in _ROTATING_SPEEDS:
+            tab, _ = ad.rotating_current(vessel, periods=list(_ROTATING_PERIODS), speed=sp,
+                                         zetas=list(_ZETAS))
+            tab["current"] = sp
+            tab["case"] = [f"{sp:.1f} m/s, T = {T:.0f} s" for T in tab["period"]]
+            frames.append(tab)
+        rot[name] = pd.concat(frames, ignore_index=True)
+    frames = []
+    for d in _STEP_DIRECTIONS:
+        tab, _ = ad.step_change(otter, speeds_after=list(_STEP_SPEEDS), zetas=list(_ZETAS),
+                                direction_after=math.radians(d))
+        tab["direction_after"] = d
+        tab["case"] = [f"to {v:.1f} m/s towards {d:+.0f} deg" for v in tab["current_after"]]
+        frames.append(tab)
+    step = pd.concat(frames, ignore_index=True)
+    return (ad.compare(circ), ad.compare(rot["kin"]), ad.compare(rot["otter"]),
+            ad.compare(step))
 
 
 def _small(x, floor=1e-9):
@@ -669,65 +697,62 @@ def family_figure(panels):
 # Disturbance rejection (notebook 08)
 
 
-def _range(df, mask):
-    r = df.loc[mask, "ratio"]
-    return float(r.min()), float(r.max())
+def _paired_rejection(table, groups):
+    """Paired summaries of VFALOS against VFILOS over the rows of a :func:`_adaptation_regimes`
+    table: the overall one (stratified by ``groups``) and one per group label."""
+    a, b, g = table["rms_A"].to_numpy(), table["rms_I"].to_numpy(), np.asarray(groups)
+    return _st.paired_summary(a, b, strata=g), _st.paired_by(a, b, g)
 
 
-def _ratio_finding(lo, hi, tie=0.01):
-    """The words for a range of ratios VFALOS / VFILOS of RMS y_e (lower is better)."""
-    if hi < 1.0 - tie:
-        return "VFALOS better throughout"
-    if lo > 1.0 + tie:
-        return "VFILOS better throughout"
-    if lo >= 1.0 - tie and hi <= 1.0 + tie:
-        return f"a tie (within +/-{100 * tie:.0f} %)"
-    return "the better law changes within the range"
+def _rejection_row(claim, family_text, overall, subs, where, family):
+    """A disturbance-rejection row from its paired summaries: the verdict over the
+    sub-families, the evidence from their numbers."""
+    word, boundary = _st.verdict(subs)
+    parts = "; ".join(f"{k} {v.short()}" for k, v in subs.items())
+    return _row(
+        claim, word,
+        f"{family_text}. RMS y_e per scenario (VFALOS - VFILOS) / VFILOS, paired: "
+        f"{overall.text()}. Per sub-family: {parts}. {boundary[0].upper() + boundary[1:]}. Gains "
+        f"by damping ratio (zeta = 1 and 0.5, notebook 08), not tuned away.",
+        where, family=family, n=str(overall.n), effect=overall.short())
 
 
-def _ratio_verdict(groups, tie=0.01):
-    """A verdict over ``{label: (lo, hi)}`` ratio ranges, and the boundary text."""
-    kinds = {k: ("better" if hi < 1 - tie else "worse" if lo > 1 + tie else
-                 "tie" if lo >= 1 - tie and hi <= 1 + tie else "mixed")
-             for k, (lo, hi) in groups.items()}
-    found = set(kinds.values())
-    word = _st.word_of({k: ("unclear" if v == "mixed" else v) for k, v in kinds.items()})
-    names = {"better": "VFALOS better in", "worse": "VFILOS better in",
-             "tie": "a tie in", "mixed": "the better law changes in"}
-    text = "; ".join(f"{names[w]} " + ", ".join(k for k, v in kinds.items() if v == w)
-                     for w in ("better", "worse", "tie", "mixed") if w in found)
-    return word, text
+def _periodic_groups():
+    circ, rot_k, rot_o, _ = _adaptation_regimes()
+    table = pd.concat([circ, rot_k, rot_o], ignore_index=True)
+    radius = circ["case"].str.extract(r"R = (\d+) m")[0].astype(float)
+    groups = ([f"Otter, R = {R:.0f} m" for R in radius]
+              + ["nominal, rotating current"] * len(rot_k)
+              + ["Otter, rotating current"] * len(rot_o))
+    return table, groups
 
 
 def rejection_periodic():
     """Better disturbance rejection than VFILOS where the crab angle varies periodically:
-    circles of 5, 10 and 40 m in a current (Otter) and a rotating current, gains by design
-    (zeta = 1, 0.5).
+    circles of 5 to 40 m in a current (Otter) and rotating currents (nominal model and
+    Otter), gains by design (zeta = 1, 0.5), paired per scenario.
 
     Examples
     --------
     >>> rejection_periodic()["verdict"]
     'depends on the regime'
     """
-    circ, rot_k, rot_o, _ = _adaptation_regimes()
-    radius = circ["case"].str.extract(r"R = (\d+) m")[0].astype(float)
-    groups = {f"Otter, R = {R:.0f} m": _range(circ, radius == R) for R in _PERIODIC_RADII}
-    groups["nominal, rotating current"] = _range(rot_k, np.ones(len(rot_k), bool))
-    groups["Otter, rotating current"] = _range(rot_o, np.ones(len(rot_o), bool))
-    word, text = _ratio_verdict(groups)
-    ranges = "; ".join(f"{k} {lo:.3f} to {hi:.3f}" for k, (lo, hi) in groups.items())
-    return _row(
+    table, groups = _periodic_groups()
+    overall, subs = _paired_rejection(table, groups)
+    return _rejection_row(
         "better anti-interference than VFILOS: periodically varying disturbance",
-        word,
-        f"RMS y_e ratio VFALOS / VFILOS (gains by damping ratio zeta = 1 and 0.5, not tuned "
-        f"away; circles in 0.3 and 0.6 m/s currents, currents turning once in 300 or 600 s): "
-        f"{ranges}. {text[0].upper() + text[1:]}.",
+        f"Clockwise circles of R = {', '.join(f'{r:.0f}' for r in _PERIODIC_RADII)} m on the "
+        f"Otter in currents of {', '.join(f'{c:.1f}' for c in _PERIODIC_CURRENTS)} m/s; "
+        f"currents of {' and '.join(f'{c:.1f}' for c in _ROTATING_SPEEDS)} m/s turning once in "
+        f"{' or '.join(f'{T:.0f}' for T in _ROTATING_PERIODS)} s on a straight line (nominal "
+        f"model and Otter)", overall, subs,
         f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '3. The regimes'",
-        family="circles 5-40 m, rotating currents", n=str(len(circ) + len(rot_k) + len(rot_o)))
+        "circles 5-40 m, rotating currents")
 
 
 def rejection_steps():
-    """Disturbance rejection after a step of the current (Otter), both gains.
+    """Disturbance rejection after a step of the current (Otter), both gains, paired per
+    step (speed and direction after it), split by the gains.
 
     Examples
     --------
@@ -735,62 +760,77 @@ def rejection_steps():
     'refuted'
     """
     step = _adaptation_regimes()[3]
-    groups = {f"zeta = {z:g}": _range(step, step["zeta"] == z) for z in (1.0, 0.5)}
-    word, _ = _ratio_verdict(groups)
-    text = " and ".join(f"{lo:.3f} to {hi:.3f} at {k} ({_ratio_finding(lo, hi)})"
-                        for k, (lo, hi) in groups.items())
-    return _row(
+    overall, subs = _paired_rejection(step, [f"zeta = {z:g}" for z in step["zeta"]])
+    return _rejection_row(
         "better anti-interference than VFILOS: step change of the current",
-        word,
-        f"Otter, current stepping from 0.3 m/s towards 60 deg to 0.3 or 0.9 m/s towards -60 deg: "
-        f"RMS ratio VFALOS / VFILOS {text}.",
+        f"Otter on a straight line, current stepping at 200 s from 0.3 m/s towards 60 deg to "
+        f"{', '.join(f'{v:.1f}' for v in _STEP_SPEEDS)} m/s towards "
+        f"{', '.join(f'{d:+.0f}' for d in _STEP_DIRECTIONS)} deg, metrics after the step",
+        overall, subs,
         f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '3. The regimes'",
-        family="current steps (Otter)", n=str(len(step)))
+        "current steps (Otter)")
 
 
-#: the speeds of the strong-current check, m/s (around the limits notebook 08 finds; the
-#: speeds below 1.7 m/s, which every law follows, are not rerun)
-_STRONG_SPEEDS = (1.7, 1.8, 2.3, 2.4, 2.5, 2.6)
+#: the strong-current family: current speeds (m/s) x directions (deg: 90 across the path,
+#: 135 across and against it), both damping ratios
+_STRONG_SPEEDS = tuple(round(0.1 * i, 6) for i in range(1, 27))
+_STRONG_DIRECTIONS = (90.0, 135.0)
 
 
 @functools.cache
 def _strong():
     from usvlos.paper import adaptation as ad
     _, limits = ad.strong_current(Otter(), speeds=_STRONG_SPEEDS,
-                                  directions=[math.pi / 2], zetas=[1.0, 0.5])
+                                  directions=[math.radians(d) for d in _STRONG_DIRECTIONS],
+                                  zetas=list(_ZETAS))
     return limits
 
 
+def _follow_text(v_follow, v_fail):
+    if not np.isfinite(v_follow):
+        return f"none (fails from {v_fail:.1f} m/s)"
+    return f"{v_follow:.1f} m/s" + ("" if np.isfinite(v_fail) else " (the whole grid)")
+
+
 def rejection_strong():
-    """Strong currents across the path (Otter): the largest current each law still follows.
+    """Strong currents (Otter): the largest current of the grid up to which each law keeps
+    following, per damping ratio and direction (a larger one is better).
 
     Examples
     --------
     >>> rejection_strong()["verdict"]
     'refuted'
     """
-    lim = _strong().set_index(["law", "zeta"])["v_follow"]
-    a1, i1 = lim[("vfalos", 1.0)], lim[("vfilos", 1.0)]
-    a5, i5 = lim[("vfalos", 0.5)], lim[("vfilos", 0.5)]
+    lim = _strong().set_index(["law", "zeta", "direction_deg"])
+    findings, parts, diffs = {}, [], []
+    for z in _ZETAS:
+        for d in _STRONG_DIRECTIONS:
+            a, i = lim.loc[("vfalos", z, d)], lim.loc[("vfilos", z, d)]
+            va, vi = (float(np.nan_to_num(x["v_follow"], nan=0.0)) for x in (a, i))
+            key = f"zeta = {z:g}, towards {d:.0f} deg"
+            findings[key] = "better" if va > vi else "worse" if va < vi else "tie"
+            diffs.append(va - vi)
+            parts.append(f"{key}: VFALOS {_follow_text(a['v_follow'], a['v_fail'])}, VFILOS "
+                         f"{_follow_text(i['v_follow'], i['v_fail'])}")
+    word = _st.word_of(findings)
+    names = {"better": "VFALOS follows stronger currents in", "worse": "VFILOS follows "
+             "stronger currents in", "tie": "both follow the same in"}
+    found = "; ".join(f"{names[w]} " + ", ".join(k for k, v in findings.items() if v == w)
+                      for w in ("better", "worse", "tie") if w in findings.values())
     from usvlos.paper.adaptation import BETA_MAX
-
-    def who(a, i):
-        return ("VFILOS follows stronger currents" if i > a else
-                "VFALOS follows stronger currents" if a > i else "both follow the same")
-    word = ("refuted" if a1 < i1 and a5 < i5 else "holds" if a1 > i1 and a5 > i5 else
-            "tie" if a1 == i1 and a5 == i5 else "depends on the regime")
+    n = len(_STRONG_SPEEDS) * len(_STRONG_DIRECTIONS) * len(_ZETAS)
     return _row(
         "better anti-interference than VFILOS: strong currents",
         word,
-        f"Otter, constant current across the path, keeps abs y_e < 1 m after 300 s up to (grid "
-        f"{', '.join(f'{v:.1f}' for v in _STRONG_SPEEDS)} m/s): VFALOS {a1:.1f} m/s, VFILOS "
-        f"{i1:.1f} m/s at zeta = 1 ({who(a1, i1)}); VFALOS {a5:.1f} m/s, VFILOS {i5:.1f} m/s at "
-        f"zeta = 0.5 ({who(a5, i5)}). Assumes the bound beta_max = "
-        f"{math.degrees(BETA_MAX):.0f} deg on VFALOS' estimate (the package's default is 20 deg, "
-        f"see the row on straight-path tracking).",
+        f"Otter, constant current of {_STRONG_SPEEDS[0]:.1f} to {_STRONG_SPEEDS[-1]:.1f} m/s "
+        f"(step 0.1) towards {' and '.join(f'{d:.0f}' for d in _STRONG_DIRECTIONS)} deg (the "
+        f"path points to 0 deg); the largest current up to which a law keeps abs y_e < 1 m "
+        f"after 300 s: {'; '.join(parts)}. {found[0].upper() + found[1:]}. Assumes the bound "
+        f"beta_max = {math.degrees(BETA_MAX):.0f} deg on VFALOS' estimate (the package's "
+        f"default is 20 deg, see the row on straight-path tracking).",
         f"{_NB09}, section '2. The single-setup rows'; {_NB08}, section '4. Currents close to "
-        f"the strongest the Otter can take'", family="strong cross-currents (Otter)",
-        n=str(4 * len(_STRONG_SPEEDS)))
+        f"the strongest the Otter can take'", family="strong currents (Otter)", n=str(n),
+        effect=f"VFALOS - VFILOS: {min(diffs):+.1f} to {max(diffs):+.1f} m/s")
 
 
 def lake(results=None):

@@ -175,8 +175,8 @@ def test_negative_value_options_are_the_numeric_options():
 
 
 def test_compare_runs_the_tuned_laws_by_default_and_agrees_with_the_readme(tmp_path, capsys):
-    # the README: tuned by the same search, the vector-field laws lead the U-turn by 25 % or
-    # more of TLOS's RMS (notebook 04's table, data/results/comparison_paths.csv)
+    # the README: with the held-out tuned gains (one search for every law) the vector-field
+    # laws lead the U-turn by 25 % or more of TLOS's RMS, and the README quotes what it prints
     assert cli.main(["compare", "uturn", "--laws", "tlos,vfilos,vfalos",
                      "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
@@ -184,11 +184,10 @@ def test_compare_runs_the_tuned_laws_by_default_and_agrees_with_the_readme(tmp_p
     assert printed.count("tuned gains: ") == 3
     rms = pd.read_csv(tmp_path / "metrics.csv").set_index("law")["rms_ye"]
     assert rms["VFALOS"] < 0.75 * rms["TLOS"] and rms["VFILOS"] < 0.75 * rms["TLOS"]
-    nb04 = pd.read_csv(Path(cli.__file__).resolve().parents[1] / "data" / "results"
-                       / "comparison_paths.csv")
-    nb04 = nb04[nb04["path"] == "uturn"].set_index("law")["rms_ye"]
-    for law in ("tlos", "vfilos", "vfalos"):     # the same runs (gains to 6 digits in the CSV)
-        assert rms[law.upper()] == pytest.approx(nb04[law], abs=2e-3)
+    readme = (Path(cli.__file__).resolve().parents[1] / "README.md").read_text()
+    quoted = (f"prints RMS `y_e` {rms['TLOS']:.3f} m for TLOS, {rms['VFILOS']:.3f} m\nfor VFILOS "
+              f"and {rms['VFALOS']:.3f} m for VFALOS")
+    assert quoted in readme, quoted
 
 
 def test_nominal_gains_are_one_flag_away(tmp_path, capsys):
@@ -204,7 +203,8 @@ def test_nominal_gains_are_one_flag_away(tmp_path, capsys):
 
 def test_tuned_gains_are_the_tuning_table_with_tlos_arc_rule_on_the_path():
     from usvlos.paper import comparison as cmp
-    table = pd.read_csv(cmp.TUNED_PARAMETERS).set_index("law")
+    table = pd.read_csv(cmp.TUNED_PARAMETERS)           # the held-out tuning, one set per autopilot
+    table = table[table["turn_ff"].astype(str) == "False"].set_index("law")
     sc, _ = load_scenario("lawnmower")
     laws = cmp.tuned_laws(sc.path)
     assert list(laws) == list(table.index)

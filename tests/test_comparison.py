@@ -359,16 +359,16 @@ def test_lake_study_keeps_metrics_and_bands_of_the_same_runs():
     assert f"{rms:.2f} m" in fig.axes[1].get_title()
 
 
-def test_tuned_parameters_table_is_the_output_of_the_tuning():
-    # the command line's default gains (--gains tuned) are read from this table: it must be
-    # what default_tuning() finds now (notebook 04 writes it, to 6 significant digits)
+def test_notebook_04s_tuning_table_is_the_output_of_its_search():
+    # notebook 04's own record (not the package's tuned set, which is the held-out tuning):
+    # it must be what default_tuning() finds now (written to 6 significant digits)
     tuned = cmp.default_tuning()
-    table = cmp.tuned_parameters()
+    table = cmp.tuned_parameters(cmp.NOTEBOOK04_TUNING)
     assert set(table) == set(tuned)
     for name, params in table.items():
         assert params.keys() <= tuned[name].params.keys()
         for k, v in params.items():
             assert v == pytest.approx(tuned[name].params[k], rel=5.01e-6, abs=1e-12), (name, k)
-    J = pd.read_csv(cmp.TUNED_PARAMETERS).set_index("law")["J"]
+    J = pd.read_csv(cmp.NOTEBOOK04_TUNING).set_index("law")["J"]
     for name, tr in tuned.items():
         assert J[name] == pytest.approx(tr.J, rel=5.01e-6)

@@ -12,9 +12,10 @@ from usvlos.paper import regimes as rg
 from usvlos.paper.stats import NOT_TESTABLE
 
 
-def test_tuned_laws_are_notebook_04s_and_beta_max_can_be_widened():
+def test_tuned_laws_are_the_held_out_tuning_and_beta_max_can_be_widened():
     laws = rg.tuned_laws()
-    tab = pd.read_csv(rg.RESULTS / "tuned_parameters.csv").set_index("law")
+    tab = pd.read_csv(rg.RESULTS / "tuned_heldout.csv")
+    tab = tab[tab["turn_ff"].astype(str) == "False"].set_index("law")
     assert laws["vfalos"].gamma == pytest.approx(tab.loc["vfalos", "gamma"], rel=1e-12)
     assert laws["vfilos"].sigma == pytest.approx(tab.loc["vfilos", "sigma"], rel=1e-12)
     assert laws["tlos"].delta_max == pytest.approx(tab.loc["tlos", "delta_max"], rel=1e-12)
@@ -115,8 +116,12 @@ def test_a_yaw_rate_limit_below_u_over_r_winds_the_estimates_up():
     lim = fam[fam["limit"] == "yaw rate <= 0.15 rad/s"]["rms_vfalos"].to_numpy()
     assert np.all(lim > 1.5 * nom)              # U / R = 0.3 rad/s is twice the limit
     w = wind.set_index(["limit", "path"])
-    assert (w.loc["yaw rate <= 0.15 rad/s", "beta_hat_max_deg"]
-            > 1.3 * w.loc["nominal", "beta_hat_max_deg"]).all()
+    # VFILOS's integral winds up (the heading correction it holds grows by more than 30 %);
+    # VFALOS's estimate, bounded by beta_max = 20 deg, sits at the bound under the limit
+    lim_w = w.loc["yaw rate <= 0.15 rad/s"]
+    assert (lim_w["vfilos_max_deg"] > 1.3 * w.loc["nominal", "vfilos_max_deg"]).all()
+    assert (lim_w["share_at_bound"] == 1.0).all()
+    assert (lim_w["beta_hat_max_deg"] <= 20.0 + 1e-6).all()
     assert ((w["share_at_bound"] >= 0) & (w["share_at_bound"] <= 1)).all()
 
 

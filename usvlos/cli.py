@@ -330,7 +330,7 @@ GAINS = ("tuned", "nominal")
 def _base_law(name, laws, gains, path):
     """The law whose values ``name`` starts from, and what they are: ``(law or None, text)``.
 
-    ``gains="tuned"``: the law of the fair comparison (notebook 04,
+    ``gains="tuned"``: the law of the held-out tuning (the package's one tuned set,
     :func:`usvlos.paper.comparison.tuned_laws`, TLOS' arc rule set to ``path``) when the law
     was tuned; otherwise, and with ``gains="nominal"``, the scenario file's values (set by
     hand, not tuned), or the law's defaults.
@@ -608,9 +608,9 @@ def _scenario_args(sp, mission=False, t_start=True):
 
 def _gains_arg(sp):
     sp.add_argument("--gains", choices=GAINS, default="tuned",
-                    help="the laws' values: 'tuned' = the fair comparison's (one search for "
-                    "every law, notebook 04, data/results/tuned_parameters.csv; TLOS' arc rule "
-                    "set to the path), 'nominal' = the scenario file's (set by hand, not "
+                    help="the laws' values: 'tuned' = the held-out tuning's (one search for "
+                    "every law on a training family, data/results/tuned_heldout.csv; TLOS' arc "
+                    "rule set to the path), 'nominal' = the scenario file's (set by hand, not "
                     "tuned) or the law's defaults; a law that was not tuned takes its nominal "
                     "values")
 

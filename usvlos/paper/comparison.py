@@ -74,7 +74,7 @@ __all__ = [
     "monte_carlo", "summarize", "MonteCarloStudy", "lake_study", "spread_bands",
     "robustness_envelope", "default_envelopes", "sensitivity", "winners",
     "tuning_figure", "paths_figure", "cross_track_figure", "monte_carlo_figure",
-    "lake_figure", "envelope_figure", "arc_window", "arc_figure", "TUNED_PARAMETERS", "tuned_parameters", "tuned_laws",
+    "lake_figure", "envelope_figure", "arc_window", "arc_figure", "TUNED_PARAMETERS", "NOTEBOOK04_TUNING", "tuned_parameters", "tuned_laws",
 ]
 
 #: the laws compared, baselines first
@@ -603,24 +603,36 @@ def default_tuning(budget=DEFAULT_BUDGET, seed=DEFAULT_SEED, effort_weight=0.01,
                     objective=Objective(effort_weight=effort_weight))
 
 
-#: the table of the tuned laws that notebook 04 writes (``USVLOS_WRITE_RESULTS=1``): one row
-#: per law, its objective ``J``, its search coordinates and its parameters (6 significant digits)
-TUNED_PARAMETERS = Path(__file__).resolve().parents[2] / "data" / "results" / "tuned_parameters.csv"
+#: the one tuned parameter set of the package: the held-out tuning of
+#: :mod:`usvlos.paper.tuning` (every law tuned by the same search on the mean objective over a
+#: training family no judged scenario uses, its adaptive and integral actions kept alive), one
+#: row per law and autopilot (``turn_ff``). The command line's ``--gains tuned``,
+#: :func:`tuned_laws`, the claims (notebook 09) and the regimes (notebook 10) read it.
+TUNED_PARAMETERS = Path(__file__).resolve().parents[2] / "data" / "results" / "tuned_heldout.csv"
+#: notebook 04's own search on the single :func:`training_scenario` (:func:`default_tuning`,
+#: written by notebook 04 with ``USVLOS_WRITE_RESULTS=1``): the record of that experiment's
+#: tables and figures, not the package's tuned gains (its adaptation time constant is about
+#: 420 s, adaptation switched off over the runs that judge it)
+NOTEBOOK04_TUNING = Path(__file__).resolve().parents[2] / "data" / "results" / "tuned_parameters.csv"
 
 
-def tuned_parameters(file=None):
-    """The parameters found by :func:`default_tuning` (notebook 04), read from ``file``.
+def tuned_parameters(file=None, turn_feedforward=False):
+    """The tuned parameters of every law, read from ``file``.
 
     Parameters
     ----------
     file : str or Path, optional
-        The table (default :data:`TUNED_PARAMETERS`, written by notebook 04).
+        The table (default :data:`TUNED_PARAMETERS`, the held-out tuning;
+        :data:`NOTEBOOK04_TUNING` gives notebook 04's single-scenario search).
+    turn_feedforward : bool
+        The autopilot the laws were tuned with, when the table has a column ``turn_ff``
+        (default: without turn feed-forward, the package's autopilot).
 
     Returns
     -------
     dict
         ``{law name: {parameter: value}}``, the law's own parameters only (not the search's
-        coordinates such as TLOS' ``ratio``, nor ``J``).
+        coordinates such as TLOS' ``ratio``, nor ``J`` or the time constants).
 
     Examples
     --------
@@ -632,11 +644,14 @@ def tuned_parameters(file=None):
     """
     file = TUNED_PARAMETERS if file is None else Path(file)
     if not file.is_file():
-        raise ValueError(f"the tuned gains need {str(file)!r} (written by notebook 04 with "
+        raise ValueError(f"the tuned gains need {str(file)!r} (written with "
                          "USVLOS_WRITE_RESULTS=1), which does not exist; use the nominal gains")
     table = pd.read_csv(file)
     if "law" not in table.columns:
         raise ValueError(f"{str(file)!r} has no column 'law'; it is not a table of tuned laws")
+    if "turn_ff" in table.columns:
+        table = table[table["turn_ff"].astype(str) == str(bool(turn_feedforward))]
+        table = table.drop(columns="turn_ff")
     out = {}
     for row in table.to_dict("records"):
         name = str(row.pop("law")).lower()
@@ -651,11 +666,12 @@ def tuned_parameters(file=None):
 
 
 def tuned_laws(path, names=None, file=None):
-    """The laws tuned by notebook 04 (:func:`tuned_parameters`) as they run on ``path``.
+    """The tuned laws (:func:`tuned_parameters`, the held-out tuning) as they run on ``path``.
 
     These are the laws of the fair comparison: one search of the same budget and objective for
-    every law on :func:`training_scenario`, then TLOS' ``Delta = Delta_min`` rule set to the
-    arcs of ``path`` (:func:`on_arcs`), as :func:`evaluate` does.
+    every law on the training family of :mod:`usvlos.paper.tuning` (without turn
+    feed-forward), then TLOS' ``Delta = Delta_min`` rule set to the arcs of ``path``
+    (:func:`on_arcs`), as :func:`evaluate` does.
 
     Parameters
     ----------

@@ -1,9 +1,9 @@
 """Regime maps and robustness of the tuned laws: where VFALOS helps, where it does not.
 
-The laws are those of notebook 04's tuning (``data/results/tuned_parameters.csv``, read by
-:func:`tuned_laws`): tuned once on :func:`usvlos.paper.comparison.training_scenario` (the
-Otter at 1.5 m/s, the autopilot without turn feed-forward, no noise) and judged here on
-scenarios that the tuning never saw. Every experiment is a batch over a *family* of
+The laws are the package's one tuned set, the held-out tuning of :mod:`usvlos.paper.tuning`
+(``data/results/tuned_heldout.csv``, read by :func:`tuned_laws`): tuned once on the training
+family of :func:`usvlos.paper.tuning.training_family` (the Otter at 1.5 m/s, the autopilot
+without turn feed-forward, no noise) and judged here on scenarios that the tuning never saw. Every experiment is a batch over a *family* of
 scenarios; each row of its table is one scenario run with every law (paired runs), with the
 RMS cross-track error ``rms_<law>`` over ``t >= t_start``. The summaries use the paired
 statistics of :mod:`usvlos.paper.stats`.
@@ -46,7 +46,6 @@ import pandas as pd
 from usvlos import paths as _paths
 from usvlos.control import design_autopilot
 from usvlos.environment import Current, SensorNoise
-from usvlos.guidance import make_law
 from usvlos.paper import comparison as cmp
 from usvlos.paper import stats as _stats
 from usvlos.simulate import SimulationError, simulate
@@ -67,7 +66,7 @@ __all__ = [
 LAWS = ("tlos", "vfilos", "vfalos")
 #: the peers VFALOS is judged against
 PEERS = ("vfilos", "tlos")
-#: the tracked results of notebook 04 (its tuned parameters)
+#: the tracked results (the held-out tuning's table)
 RESULTS = Path(__file__).resolve().parents[2] / "data" / "results"
 #: circle radii of the maps, m
 RADII = (5.0, 10.0, 15.0, 20.0, 30.0, 40.0)
@@ -101,28 +100,22 @@ _LINE_LENGTH = 600.0
 
 @functools.cache
 def _tuned(results):
-    tab = pd.read_csv(Path(results) / "tuned_parameters.csv")
-    out = {}
-    for r in tab.itertuples(index=False):
-        if r.law not in LAWS:
-            continue
-        known = set(make_law(r.law).parameter_names())     # (a search coordinate such as
-        params = {k: float(v) for k, v in r._asdict().items()   # TLOS' ratio is not one)
-                  if k in known and pd.notna(v)}
-        out[r.law] = make_law(r.law, **params)
-    missing = [n for n in LAWS if n not in out]
+    from usvlos.paper import tuning as _tu
+    laws = _tu.tuned_laws(False, results=results)
+    missing = [n for n in LAWS if n not in laws]
     if missing:
-        raise ValueError(f"tuned_parameters.csv in {results} has no row for {missing}")
-    return out
+        raise ValueError(f"{_tu.TUNING_CSV} in {results} has no row for {missing}")
+    return {n: laws[n] for n in LAWS}
 
 
 def tuned_laws(results=None, beta_max=None):
-    """The tuned TLOS, VFILOS and VFALOS of notebook 04 (``tuned_parameters.csv``).
+    """The tuned TLOS, VFILOS and VFALOS: the held-out tuning without turn feed-forward
+    (``tuned_heldout.csv``, :func:`usvlos.paper.tuning.tuned_laws`).
 
     Parameters
     ----------
     results : path, optional
-        Folder of ``tuned_parameters.csv`` (default :data:`RESULTS`).
+        Folder of ``tuned_heldout.csv`` (default :data:`RESULTS`).
     beta_max : float, optional
         Replace VFALOS' bound on its estimate (rad); default: the tuned law's (the package's
         20 deg, which the tuning held fixed).
@@ -158,7 +151,7 @@ def describe_setting(laws=None, turn_feedforward=False):
     laws = tuned_laws() if laws is None else laws
     a, i, t = laws["vfalos"], laws["vfilos"], laws["tlos"]
     tc = 1.0 / (a.gamma * a.delta)
-    return (f"tuned gains of notebook 04 (data/results/tuned_parameters.csv): VFALOS Delta = "
+    return (f"held-out tuned gains (data/results/tuned_heldout.csv): VFALOS Delta = "
             f"{a.delta:.3f} m, gamma = {a.gamma:.5f}, k = {a.k:.3f} 1/m, r_min = {a.r_min:.3f} "
             f"m, beta_max = {np.rad2deg(a.beta_max):.0f} deg (1/(gamma Delta) = {tc:.0f} s); "
             f"VFILOS sigma = {i.sigma:.5f}, the same Delta, k, r_min; TLOS Delta = "
@@ -258,7 +251,7 @@ def run_family(paths, laws=None, speeds=(1.5,), current_speeds=(0.2,),
     >>> fam = run_family({"line": ({}, line())}, current_speeds=[0.2], directions_deg=[90],
     ...                  duration=60.0)
     >>> print(f"{fam['rms_vfalos'].iloc[0]:.3f} {fam['rms_vfilos'].iloc[0]:.3f}")
-    0.241 0.242
+    0.173 0.173
     """
     laws = tuned_laws() if laws is None else laws
     vessel = Otter() if vessel is None else vessel
@@ -395,8 +388,8 @@ def strong_onset(beta_max, vessel=None, speed=1.5):
 def strong_current(cross_speeds=STRONG_SPEEDS, beta_max_deg=BETA_MAX_DEG, speed=1.5,
                    duration=1500.0, t_from=1200.0, laws=None):
     """A constant current across a straight line (towards 90 deg, to starboard), VFALOS with
-    each ``beta_max`` and VFILOS, the tuned gains otherwise; a long run so that the slow
-    tuned adaptation (1/(gamma Delta) about 420 s) settles.
+    each ``beta_max`` and VFILOS, the tuned gains otherwise; a long run so that the tuned
+    adaptation (1/(gamma Delta) about 90 s) settles well before ``t_from``.
 
     Returns
     -------
@@ -719,7 +712,7 @@ def claim_rows(results, where=WHERE):
     list of dict
     """
     rows = []
-    setting = "tuned gains of notebook 04, autopilot without turn feed-forward"
+    setting = "held-out tuned gains, autopilot without turn feed-forward"
     specs = (
         ("radius_current", "radius", "on circles in a current", "1. Radius x current"),
         ("direction", "current_speed", "on a straight line in a current",

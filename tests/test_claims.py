@@ -158,8 +158,9 @@ def test_family_rows_recomputed_at_reduced_size_agree_with_the_table(tracked):
 
 @pytest.mark.parametrize("name", ["stability_constant_nominal", "stability_constant_otter",
                                   "stability_time_varying", "equilibrium", "tracking_straight",
-                                  "tracking_curved"])
-def test_single_setup_rows_recomputed_equal_the_table(tracked, name):
+                                  "tracking_curved", "rejection_periodic", "rejection_steps",
+                                  "rejection_strong"])
+def test_single_setup_and_rejection_rows_recomputed_equal_the_table(tracked, name):
     # the same words, and the same numbers to 2 % (or 1e-6 absolute: the last digits of the
     # tiny residuals follow the CPU's floating point, as the figures' bytes do)
     row = getattr(cl, name)()

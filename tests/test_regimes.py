@@ -228,3 +228,32 @@ def test_readme_regimes_block_is_the_tracked_table():
         "--from-csv data/results/regimes_claims.csv --readme README.md"
     assert rg.replace_block(readme, block) == readme
     assert len(table) >= 10 and set(table.columns) == set(rg.COLUMNS)
+
+
+def _section_outputs(notebook, section):
+    """The text outputs of the code cells of ``notebook`` under its heading '## N.'."""
+    import json
+    import re
+    cur, out = None, []
+    for c in json.loads((rg.RESULTS.parents[1] / notebook).read_text())["cells"]:
+        src = "".join(c["source"])
+        if c["cell_type"] == "markdown":
+            m = re.match(r"## (\d+)\.", src)
+            cur = int(m.group(1)) if m else (None if src.startswith("## ") else cur)
+            continue
+        if cur == section:
+            out += ["".join(o.get("text", "")) + "".join(o.get("data", {}).get("text/plain", ""))
+                    for o in c.get("outputs", [])]
+    return "\n".join(out)
+
+
+def test_every_number_of_a_regimes_row_is_printed_by_the_section_it_cites():
+    import re
+    number = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?|\d+e[-+]?\d+")
+    table = pd.read_csv(rg.TABLE, dtype=str, keep_default_na=False)
+    for r in table.itertuples(index=False):
+        m = re.search(r"(notebooks/\S+?\.ipynb), section '(\d+)\.", r.where)
+        assert m, r.where
+        printed = set(number.findall(_section_outputs(m.group(1), int(m.group(2)))))
+        missing = sorted(set(number.findall(r.evidence)) - printed)
+        assert not missing, f"{r.claim}: {missing} are not printed by {r.where}"

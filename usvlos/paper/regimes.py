@@ -739,16 +739,20 @@ def claim_rows(results, where=WHERE):
         rows.insert(0, _strong_row(results["strong"], f"{where}, section '4. Strong currents'"))
     rows.append(dict(
         claim="robustness to one weaker thruster", verdict=_stats.NOT_TESTABLE,
-        evidence=("Not testable here: the 3-DOF model has one pair of thrust coefficients "
-                  "(k_pos, k_neg) for both propellers, and the thrust allocation reads the "
-                  "plant's own coefficients, so a weaker propeller cannot be given to the plant "
-                  "without the allocation knowing it."),
+        evidence=("Not testable here: the 3-DOF model (usvlos.vessels.Vessel3DOF) has one pair "
+                  "of thrust coefficients (k_pos, k_neg) and one shaft range (n_min, n_max) for "
+                  "both propellers, and the autopilot's thrust allocation reads the plant's own "
+                  "coefficients, so a weaker propeller cannot be given to the plant without the "
+                  "allocation knowing it. It needs per-propeller coefficients in the plant's "
+                  "dynamics and an allocation that keeps the nominal ones."),
         where=f"{where}, section '8. Sensor faults'"))
     rows.append(dict(
         claim="robustness to GNSS at 1 Hz with latency", verdict=_stats.NOT_TESTABLE,
         evidence=("Not testable here: the loop measures the position as the true position plus "
-                  "additive noise drawn on the guidance grid (10 Hz); it has no sample-and-hold "
-                  "at another rate and no delay line for a latency."),
+                  "an additive noise table drawn before the run on the guidance grid (10 Hz); a "
+                  "fix held for 1 s and delayed by a latency depends on the past true positions, "
+                  "which no such table can express. It needs, in the loop's measurement step, a "
+                  "delay line of the true position and a hold at the GNSS rate."),
         where=f"{where}, section '8. Sensor faults'"))
     return rows
 

@@ -257,3 +257,26 @@ def test_every_number_of_a_regimes_row_is_printed_by_the_section_it_cites():
         printed = set(number.findall(_section_outputs(m.group(1), int(m.group(2)))))
         missing = sorted(set(number.findall(r.evidence)) - printed)
         assert not missing, f"{r.claim}: {missing} are not printed by {r.where}"
+
+
+def test_off_design_rows_recomputed_at_reduced_size_agree_with_the_table():
+    # every second current direction of notebook 10 (0, 120, 240 deg instead of six): each
+    # sub-family's median of the paired differences lies within the tracked row's interval
+    # widened by 5 percentage points, for both peers
+    import re
+    table = pd.read_csv(rg.TABLE, dtype=str, keep_default_na=False).set_index("claim")
+    dirs = rg.NOTEBOOK_DIRECTIONS_DEG[::2]
+    runs = {"off the design speed (tuned at 1.5 m/s)": (rg.off_design_speed(directions_deg=dirs),
+                                                        "speed")}
+    cell = re.compile(r"([^:;]+): ([-+]\d+\.\d) % \[(-?\d+\.\d), (-?\d+\.\d)\]")
+    for what, (fam, by) in runs.items():
+        for peer, label in (("vfilos", "VFILOS"), ("tlos", "TLOS")):
+            ev = table.loc[f"VFALOS more accurate than {label} {what}", "evidence"]
+            part = ev.split("per sub-family: ")[1].split(". ")[0]
+            full = {m.group(1).strip(): tuple(float(x) for x in m.groups()[1:])
+                    for m in cell.finditer(part)}
+            subs, failed = rg.summaries(fam, by, peer)
+            assert failed == 0 and set(subs) == set(full), (what, peer)
+            for k, s in subs.items():
+                _, lo, hi = full[k]
+                assert lo - 5.0 <= 100 * s.median <= hi + 5.0, (what, peer, k, s.median)

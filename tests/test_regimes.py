@@ -12,9 +12,10 @@ from usvlos.paper import regimes as rg
 from usvlos.paper.stats import NOT_TESTABLE
 
 
-def test_tuned_laws_are_notebook_04s_and_beta_max_can_be_widened():
+def test_tuned_laws_are_the_held_out_tuning_and_beta_max_can_be_widened():
     laws = rg.tuned_laws()
-    tab = pd.read_csv(rg.RESULTS / "tuned_parameters.csv").set_index("law")
+    tab = pd.read_csv(rg.RESULTS / "tuned_heldout.csv")
+    tab = tab[tab["turn_ff"].astype(str) == "False"].set_index("law")
     assert laws["vfalos"].gamma == pytest.approx(tab.loc["vfalos", "gamma"], rel=1e-12)
     assert laws["vfilos"].sigma == pytest.approx(tab.loc["vfilos", "sigma"], rel=1e-12)
     assert laws["tlos"].delta_max == pytest.approx(tab.loc["tlos", "delta_max"], rel=1e-12)
@@ -115,8 +116,12 @@ def test_a_yaw_rate_limit_below_u_over_r_winds_the_estimates_up():
     lim = fam[fam["limit"] == "yaw rate <= 0.15 rad/s"]["rms_vfalos"].to_numpy()
     assert np.all(lim > 1.5 * nom)              # U / R = 0.3 rad/s is twice the limit
     w = wind.set_index(["limit", "path"])
-    assert (w.loc["yaw rate <= 0.15 rad/s", "beta_hat_max_deg"]
-            > 1.3 * w.loc["nominal", "beta_hat_max_deg"]).all()
+    # VFILOS's integral winds up (the heading correction it holds grows by more than 30 %);
+    # VFALOS's estimate, bounded by beta_max = 20 deg, sits at the bound under the limit
+    lim_w = w.loc["yaw rate <= 0.15 rad/s"]
+    assert (lim_w["vfilos_max_deg"] > 1.3 * w.loc["nominal", "vfilos_max_deg"]).all()
+    assert (lim_w["share_at_bound"] == 1.0).all()
+    assert (lim_w["beta_hat_max_deg"] <= 20.0 + 1e-6).all()
     assert ((w["share_at_bound"] >= 0) & (w["share_at_bound"] <= 1)).all()
 
 
@@ -223,3 +228,55 @@ def test_readme_regimes_block_is_the_tracked_table():
         "--from-csv data/results/regimes_claims.csv --readme README.md"
     assert rg.replace_block(readme, block) == readme
     assert len(table) >= 10 and set(table.columns) == set(rg.COLUMNS)
+
+
+def _section_outputs(notebook, section):
+    """The text outputs of the code cells of ``notebook`` under its heading '## N.'."""
+    import json
+    import re
+    cur, out = None, []
+    for c in json.loads((rg.RESULTS.parents[1] / notebook).read_text())["cells"]:
+        src = "".join(c["source"])
+        if c["cell_type"] == "markdown":
+            m = re.match(r"## (\d+)\.", src)
+            cur = int(m.group(1)) if m else (None if src.startswith("## ") else cur)
+            continue
+        if cur == section:
+            out += ["".join(o.get("text", "")) + "".join(o.get("data", {}).get("text/plain", ""))
+                    for o in c.get("outputs", [])]
+    return "\n".join(out)
+
+
+def test_every_number_of_a_regimes_row_is_printed_by_the_section_it_cites():
+    import re
+    number = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?|\d+e[-+]?\d+")
+    table = pd.read_csv(rg.TABLE, dtype=str, keep_default_na=False)
+    for r in table.itertuples(index=False):
+        m = re.search(r"(notebooks/\S+?\.ipynb), section '(\d+)\.", r.where)
+        assert m, r.where
+        printed = set(number.findall(_section_outputs(m.group(1), int(m.group(2)))))
+        missing = sorted(set(number.findall(r.evidence)) - printed)
+        assert not missing, f"{r.claim}: {missing} are not printed by {r.where}"
+
+
+def test_off_design_rows_recomputed_at_reduced_size_agree_with_the_table():
+    # every second current direction of notebook 10 (0, 120, 240 deg instead of six): each
+    # sub-family's median of the paired differences lies within the tracked row's interval
+    # widened by 5 percentage points, for both peers
+    import re
+    table = pd.read_csv(rg.TABLE, dtype=str, keep_default_na=False).set_index("claim")
+    dirs = rg.NOTEBOOK_DIRECTIONS_DEG[::2]
+    runs = {"off the design speed (tuned at 1.5 m/s)": (rg.off_design_speed(directions_deg=dirs),
+                                                        "speed")}
+    cell = re.compile(r"([^:;]+): ([-+]\d+\.\d) % \[(-?\d+\.\d), (-?\d+\.\d)\]")
+    for what, (fam, by) in runs.items():
+        for peer, label in (("vfilos", "VFILOS"), ("tlos", "TLOS")):
+            ev = table.loc[f"VFALOS more accurate than {label} {what}", "evidence"]
+            part = ev.split("per sub-family: ")[1].split(". ")[0]
+            full = {m.group(1).strip(): tuple(float(x) for x in m.groups()[1:])
+                    for m in cell.finditer(part)}
+            subs, failed = rg.summaries(fam, by, peer)
+            assert failed == 0 and set(subs) == set(full), (what, peer)
+            for k, s in subs.items():
+                _, lo, hi = full[k]
+                assert lo - 5.0 <= 100 * s.median <= hi + 5.0, (what, peer, k, s.median)

@@ -28,7 +28,7 @@ def test_cache_folder_is_named_after_the_kernel_hash(monkeypatch, tmp_path):
         (src / name).write_bytes((Path(usvlos.__file__).parent / name).read_bytes())
     monkeypatch.setattr(_jit_cache, "_HERE", src)
     before = _jit_cache.kernel_hash()
-    (src / "paths.py").write_text((src / "paths.py").read_text() + "\n# edited\n")
+    (src / "_path_kernels.py").write_text((src / "_path_kernels.py").read_text() + "\n# edited\n")
     assert _jit_cache.kernel_hash() != before
 
 

@@ -25,6 +25,7 @@ from usvlos.metrics import METRICS
 from usvlos.simulate import METRIC_COLUMNS, SimulationError
 
 sw = importlib.import_module("usvlos.sweep")   # the module (ul.sweep may be the function)
+store_mod = importlib.import_module("usvlos._sweep_store")   # the sweep's CSV store
 
 PATH = ul.paths.Waypoints([(0, 0), (30, 0), (30, 100)], turn_radius=8.0)
 SC = ul.Scenario(vessel=ul.vessels.Otter(), path=PATH, duration=40.0, dt=0.05, speed=1.5,
@@ -421,11 +422,11 @@ REPO = Path(__file__).resolve().parents[1]
 def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp_path,
                                                                   monkeypatch, counted):
     replaced, synced = [], []
-    real_replace, real_fsync = sw._replace_file, sw.os.fsync
-    monkeypatch.setattr(sw, "_replace_file", lambda p, d: (replaced.append(p.name),
-                                                           real_replace(p, d)))
-    monkeypatch.setattr(sw.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
-    monkeypatch.setattr(sw, "_FSYNC_SECONDS", 1e9)            # only at creation and the end
+    real_replace, real_fsync = store_mod._replace_file, store_mod.os.fsync
+    monkeypatch.setattr(store_mod, "_replace_file", lambda p, d: (replaced.append(p.name),
+                                                                  real_replace(p, d)))
+    monkeypatch.setattr(store_mod.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    monkeypatch.setattr(store_mod, "_FSYNC_SECONDS", 1e9)     # only at creation and the end
     store = tmp_path / "s.csv"
     counted.interrupt = lambda n, run: run == 19              # the 20th of 36 chunks
     with pytest.raises(KeyboardInterrupt):
@@ -441,7 +442,7 @@ def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp
     end = len(data.split(b"\n", 1)[0]) + 1
     for c in rows:                                            # contiguous, hashed, sized
         assert c["offset"] == end and c["rows"] == 1
-        assert c["sha256"] == sw.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest()
+        assert c["sha256"] == store_mod.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest()
         end += c["nbytes"]
     assert end == len(data)
     replaced.clear()
@@ -452,7 +453,7 @@ def test_the_metadata_is_written_once_and_the_manifest_only_grows(reference, tmp
     assert replaced == [] and (tmp_path / "s.csv.meta.json").read_bytes() == meta
     assert [c["index"] for c in manifest(store)] == list(range(36))
     same(t, reference)
-    monkeypatch.setattr(sw, "_FSYNC_SECONDS", 0.0)            # fsync after every chunk
+    monkeypatch.setattr(store_mod, "_FSYNC_SECONDS", 0.0)     # fsync after every chunk
     synced.clear()
     run(store=tmp_path / "every.csv", chunk_size=4)
     assert len(synced) == 5 + 2 * 9
@@ -579,17 +580,17 @@ def test_rows_are_written_exactly_as_pandas_writes_them():
         "y": np.where(rng.random(n) < 0.3, np.nan, rng.random(n)),
         "z": np.tile([0.0, -0.0], n // 2),                    # -0.0 stays -0.0
     })
-    data = sw._csv_bytes(frame)
+    data = store_mod._csv_bytes(frame)
     assert data == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
     for part in (frame[["run", "seed"]], frame[["x"]], frame[["y", "run"]],
                  pd.DataFrame({"u": np.array([0, 2 ** 64 - 1], dtype=np.uint64)}), frame[:0],
                  pd.DataFrame({"i": np.array([2 ** 63 - 1, -2 ** 63, -1, 2 ** 53 + 1]),
                                "x": [np.inf, -0.0, 1e-7, np.nan]})):
-        assert sw._csv_bytes(part) == part.to_csv(header=False, index=False,
+        assert store_mod._csv_bytes(part) == part.to_csv(header=False, index=False,
                                                   lineterminator="\n").encode()
     with pytest.raises(TypeError, match="a column of dtype bool"):   # pandas: True, not 1.0
-        sw._csv_bytes({"run": np.arange(2), "ok": np.array([True, False])})
-    back = pd.read_csv(sw.io.BytesIO(data), header=None, names=list(frame.columns),
+        store_mod._csv_bytes({"run": np.arange(2), "ok": np.array([True, False])})
+    back = pd.read_csv(store_mod.io.BytesIO(data), header=None, names=list(frame.columns),
                        dtype={c: ("int64" if c in ("run", "seed") else "float64")
                               for c in frame.columns})
     for c in frame.columns:                                   # exact, to the bit
@@ -603,7 +604,7 @@ def test_the_repository_store_is_format_2_and_intact():
     store = REPO / "data" / "sweeps" / "vfalos_4d_uturn.csv"
     meta = json.loads(Path(str(store) + ".meta.json").read_text())
     assert (meta["format"], meta["format_version"]) == sw.STORE_FORMAT and "chunks" not in meta
-    assert meta["fingerprint"] == sw._fingerprint(meta["description"])
+    assert meta["fingerprint"] == store_mod._fingerprint(meta["description"])
     data = store.read_bytes()
     header = (",".join(meta["columns"]) + "\n").encode()
     assert data.startswith(header)
@@ -612,12 +613,12 @@ def test_the_repository_store_is_format_2_and_intact():
     end = len(header)
     for c in records:
         assert c["offset"] == end
-        assert sw.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest() == c["sha256"]
+        assert store_mod.hashlib.sha256(data[end:end + c["nbytes"]]).hexdigest() == c["sha256"]
         end += c["nbytes"]
     assert end == len(data)
     table = pd.read_csv(store, dtype={"run": "int64", "seed": "int64"})
     assert len(table) == meta["n_runs"] == 6 ** 4
-    assert sw._csv_bytes(table) == data[len(header):]
+    assert store_mod._csv_bytes(table) == data[len(header):]
 
 
 def to_format_1(store):
@@ -695,7 +696,7 @@ def test_a_complete_store_is_read_without_write_access(reference, tmp_path, monk
             raise OSError(code, os.strerror(code), str(path))
         return real_open(path, flags, *args, **kwargs)
 
-    monkeypatch.setattr(sw.os, "open", read_only_open)
+    monkeypatch.setattr(store_mod.os, "open", read_only_open)
     counted.calls.clear()
     t = run(store=store)
     assert sorted(counted.calls) == []
@@ -703,10 +704,10 @@ def test_a_complete_store_is_read_without_write_access(reference, tmp_path, monk
     assert ("s.csv", os.O_RDONLY) in opened
     assert not any(flags & WRITE_FLAGS for _, flags in opened)
 
-    monkeypatch.setattr(sw.os, "open", real_open)             # an incomplete store must be
+    monkeypatch.setattr(store_mod.os, "open", real_open)             # an incomplete store must be
     store.write_bytes(files["s.csv"][:-25])                   # written: a clear refusal
     files = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    monkeypatch.setattr(sw.os, "open", read_only_open)
+    monkeypatch.setattr(store_mod.os, "open", read_only_open)
     with pytest.raises(ValueError, match=re.escape(f"store={str(store)!r} needs to be written "
                                                    "(it holds 3 of its 4 chunks) but cannot be: "
                                                    f"{os.strerror(code)}")):
@@ -838,7 +839,7 @@ def test_a_store_whose_manifest_cannot_be_written_is_refused_clearly(tmp_path, m
             raise OSError(errno.EACCES, os.strerror(errno.EACCES), str(path))
         return real_open(path, flags, *args, **kwargs)
 
-    monkeypatch.setattr(sw.os, "open", no_manifest)
+    monkeypatch.setattr(store_mod.os, "open", no_manifest)
     with pytest.raises(ValueError, match=r"s.csv': 's.csv.manifest' cannot be written: "
                                          r"Permission denied"):
         run(store=tmp_path / "s.csv", grid=dict(delta=[4.0]), seeds=[0])
@@ -858,17 +859,17 @@ def test_floats_are_spelled_as_repr_with_or_without_orjson(monkeypatch):
     want = "".join(("" if x != x else repr(x)) + "\n" for x in a.tolist()).encode()
     csv = importlib.import_module("usvlos._csv")
     assert csv._orjson is not None                                # a dependency of usvlos
-    assert sw._csv_bytes({"v": a}) == want
+    assert store_mod._csv_bytes({"v": a}) == want
     ordered = a.copy()
     rng.shuffle(a)                               # odd values spread over rows and blocks
     frame = pd.DataFrame({"run": np.arange(a.size), "v": a, "w": a[::-1].copy(),
                           "seed": np.arange(a.size) * 7, "u": np.roll(a, 3),
                           "x": np.roll(a, 11)})
-    fast = sw._csv_bytes(frame)
+    fast = store_mod._csv_bytes(frame)
     assert fast == frame.to_csv(header=False, index=False, lineterminator="\n").encode()
-    assert sw._csv_bytes({c: frame[c].to_numpy() for c in frame.columns}) == fast
+    assert store_mod._csv_bytes({c: frame[c].to_numpy() for c in frame.columns}) == fast
     monkeypatch.setattr(csv, "_orjson", None)
-    assert sw._csv_bytes({"v": ordered}) == want and sw._csv_bytes(frame) == fast
+    assert store_mod._csv_bytes({"v": ordered}) == want and store_mod._csv_bytes(frame) == fast
 
 
 def test_chunks_run_on_threads_are_written_in_chunk_order(reference, tmp_path, monkeypatch,

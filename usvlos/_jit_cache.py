@@ -2,7 +2,7 @@
 
 numba invalidates a cached function only when *its own* source file changes, not when a
 function it calls (and compiled into it) changes in another module: after an edit of, say,
-``paths.py``, the cached simulation loop of ``simulate.py`` would silently keep the old
+``_path_kernels.py``, the cached simulation loop of ``simulate.py`` would silently keep the old
 projection. So the cache lives in a folder named after a hash of every module that holds
 kernels: any edit of one of them starts a fresh cache (every loop compiles again once; the
 times are measured by benchmarks/bench_first_run.py).
@@ -33,7 +33,7 @@ from pathlib import Path
 import numba
 
 _HERE = Path(__file__).resolve().parent
-KERNEL_MODULES = ("vessels.py", "control.py", "paths.py", "maneuvers.py", "_engine.py", "_loop.py",
+KERNEL_MODULES = ("vessels.py", "control.py", "_path_kernels.py", "maneuvers.py", "_engine.py", "_loop.py",
                   "_csv.py", "guidance/kernels.py", "guidance/law.py", "guidance/speed.py")
 #: of those, the modules without kernels of their own whose definitions the generated loops
 #: compile in (the law-input record, the speed-law constants)

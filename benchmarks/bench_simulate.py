@@ -14,7 +14,8 @@ Prints:
   batch of 10,000 runs;
 - a 10 x 10 x 10 x 10 = 10,000-run sweep of k, r_min, Delta, gamma with metrics per run
   (wall clock, end to end), when ``usvlos.sweep`` is available;
-- the same scenario run by a plain per-step Python loop written below (the baseline), and the
+- the same scenario run by a plain per-step Python loop (the baseline: the package's reference
+  simulator, ``usvlos.reference``), and the
   largest difference between its cross-track error and usvlos' (a cross-check of the physics);
 - the numba compile / cache-load time of a fresh process.
 
@@ -34,9 +35,9 @@ import tracemalloc
 
 import numba
 import numpy as np
-import pandas as pd
 
 import usvlos as ul
+from usvlos.reference import simulate_reference
 
 PATH = ul.paths.Waypoints([(0, 0), (150, 0), (150, 150), (0, 150), (0, 300)], turn_radius=10.0)
 CURRENT = ul.Current(speed=0.3, direction=math.radians(30.0))
@@ -57,118 +58,12 @@ def best_of(fn, repeat):
 
 # ----------------------------------------------------------------------------------------
 # The baseline: the same scenario, one plain Python loop per step (math module, no numpy
-# in the step), as a researcher would write it.
-
-def _py_thrust(n, kp, kn):
-    return kp * n * n if n > 0 else -kn * n * n
-
-
-def _py_deriv(o, M11i, M22i, M23i, M33i, st, n1c, n2c, cn, ce):
-    x, y, psi, u, v, r, n1, n2 = st
-    c, s = math.cos(psi), math.sin(psi)
-    uc, vc = cn * c + ce * s, -cn * s + ce * c
-    ur, vr = u - uc, v - vc
-    T1, T2 = _py_thrust(n1, o.k_pos, o.k_neg), _py_thrust(n2, o.k_pos, o.k_neg)
-    M = o.mass_matrix
-    m11, m22, m23 = M[0][0], M[1][1], M[1][2]
-    cx = -(m22 * vr + m23 * r) * r
-    cy = m11 * ur * r
-    cr = (m22 - m11) * ur * vr + m23 * ur * r
-    Y = N = 0.0
-    L, n = o.length, o.n_strips
-    dx = L / n
-    cf = 0.5 * o.rho * o.draft * o.cd * dx
-    for j in range(n + 1):
-        xl = -0.5 * L + j * dx
-        w = vr + xl * r
-        q = abs(w) * w
-        Y -= cf * q
-        N -= cf * xl * q
-    fx = T1 + T2 - cx - o.surge_damping * ur
-    fy = -cy - o.sway_damping * vr + Y
-    fr = o.propeller_offset * (T1 - T2) - cr - o.yaw_damping * (1 + o.yaw_quadratic * abs(r)) * r + N
-    return [u * c - v * s, u * s + v * c, r, M11i * fx + r * vc,
-            M22i * fy + M23i * fr - r * uc, M23i * fy + M33i * fr,
-            (n1c - n1) / o.shaft_time_constant, (n2c - n2) / o.shaft_time_constant]
-
-
-def _py_project(rows, x, y):
-    """Closest point over the segment rows of the path (lines and arcs)."""
-    from usvlos.paths import ARC, CX, CY, G0, KAPPA, KIND, LAM, LEN, RAD, S0, TH0, X0, X1, Y0, Y1
-    best = None
-    for row in rows:
-        if row[KIND] == ARC:
-            phi = math.atan2(y - row[CY], x - row[CX])
-            u = (row[LAM] * (phi - row[TH0])) % (2 * math.pi)
-            t = min(max(row[RAD] * u, 0.0), row[LEN])
-            if row[RAD] * u > row[LEN]:   # past the arc's end: nearer end point
-                t = row[LEN] if (row[RAD] * u - row[LEN]) < (2 * math.pi * row[RAD] - row[RAD] * u) else 0.0
-            th = row[TH0] + row[LAM] * t / row[RAD]
-            xp, yp = row[CX] + row[RAD] * math.cos(th), row[CY] + row[RAD] * math.sin(th)
-            g = th + row[LAM] * math.pi / 2
-        else:
-            ux, uy = (row[X1] - row[X0]) / row[LEN], (row[Y1] - row[Y0]) / row[LEN]
-            t = min(max((x - row[X0]) * ux + (y - row[Y0]) * uy, 0.0), row[LEN])
-            xp, yp, g = row[X0] + ux * t, row[Y0] + uy * t, row[G0]
-        d2 = (x - xp) ** 2 + (y - yp) ** 2
-        if best is None or d2 < best[0]:
-            best = (d2, row[S0] + t, xp, yp, g, row[KAPPA])
-    _, s, xp, yp, g, kap = best
-    return s, xp, yp, g, kap, -(x - xp) * math.sin(g) + (y - yp) * math.cos(g)
-
+# in the step), as a researcher would write it: usvlos.reference, the package's reference
+# simulator.
 
 def python_baseline(law, vessel):
-    c = ul.control.default_controller(vessel)
-    Mi = np.linalg.inv(vessel.M)
-    M11i, M22i, M23i, M33i = (float(Mi[0, 0]), float(Mi[1, 1]), float(Mi[1, 2]), float(Mi[2, 2]))
-    rows = [list(map(float, r)) for r in PATH.segments]
-    f_min, f_max = vessel.thrust_limits
-    half_a = vessel.propeller_offset
-    cn, ce = CURRENT.speed * math.cos(CURRENT.direction), CURRENT.speed * math.sin(CURRENT.direction)
-    st = [0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    dt, spg, tg = 0.05, 2, 0.1
-    beta = i_r = i_u = r_d = 0.0
-    n1c = n2c = 0.0
-    log = {k: [] for k in ("t", "x", "y", "psi", "u", "v", "r", "y_e", "psi_d", "beta_hat")}
-    for k in range(STEPS + 1):
-        if k % spg == 0:
-            s, xp, yp, gp, kap, ye = _py_project(rows, st[0], st[1])
-            e_v = ye - (2 / math.pi) * law.r_min * math.atan(kap / law.k)
-            psi_d = gp - beta - math.atan(e_v / law.delta)
-            beta_used = beta
-            beta += tg * law.gamma * law.delta * e_v / math.sqrt(law.delta ** 2 + e_v ** 2)
-            beta = min(max(beta, -law.beta_max), law.beta_max)
-            e = (psi_d - st[2] + math.pi) % (2 * math.pi) - math.pi
-            rd = min(max(c.k_psi * e, -c.r_max), c.r_max)
-            r_d = r_d + min(max(rd - r_d, -c.r_acc * tg), c.r_acc * tg)
-            e_r, e_u = r_d - st[5], 1.5 - st[3]
-            tau_r = c.ff_r1 * r_d + c.ff_r2 * r_d * abs(r_d) + c.kp_r * e_r + i_r
-            tau_u = c.ff_u * 1.5 + c.kp_u * e_u + i_u
-            d = tau_r / (2 * half_a)
-            dmax = 0.5 * (f_max - f_min)
-            sat_r = 1.0 if d > dmax else (-1.0 if d < -dmax else 0.0)
-            d = min(max(d, -dmax), dmax)
-            lo, hi = f_min + abs(d), f_max - abs(d)
-            cc = 0.5 * tau_u
-            sat_u = 1.0 if cc > hi else (-1.0 if cc < lo else 0.0)
-            cc = min(max(cc, lo), hi)
-            f1, f2 = cc + d, cc - d
-            n1c = math.sqrt(f1 / vessel.k_pos) if f1 > 0 else -math.sqrt(-f1 / vessel.k_neg)
-            n2c = math.sqrt(f2 / vessel.k_pos) if f2 > 0 else -math.sqrt(-f2 / vessel.k_neg)
-            if not sat_r * e_r > 0:
-                i_r = min(max(i_r + c.ki_r * e_r * tg, -c.i_r_max), c.i_r_max)
-            if not sat_u * e_u > 0:
-                i_u = min(max(i_u + c.ki_u * e_u * tg, -c.i_u_max), c.i_u_max)
-            for key, val in zip(log, (k * dt, *st[:6], ye, psi_d, beta_used)):
-                log[key].append(val)
-        if k == STEPS:
-            break
-        k1 = _py_deriv(vessel, M11i, M22i, M23i, M33i, st, n1c, n2c, cn, ce)
-        k2 = _py_deriv(vessel, M11i, M22i, M23i, M33i, [a + 0.5 * dt * b for a, b in zip(st, k1)], n1c, n2c, cn, ce)
-        k3 = _py_deriv(vessel, M11i, M22i, M23i, M33i, [a + 0.5 * dt * b for a, b in zip(st, k2)], n1c, n2c, cn, ce)
-        k4 = _py_deriv(vessel, M11i, M22i, M23i, M33i, [a + dt * b for a, b in zip(st, k3)], n1c, n2c, cn, ce)
-        st = [a + dt / 6 * (b + 2 * c_ + 2 * d_ + e_) for a, b, c_, d_, e_ in zip(st, k1, k2, k3, k4)]
-    return pd.DataFrame(log)
+    """The benchmark's run computed by :func:`usvlos.reference.simulate_reference`."""
+    return simulate_reference(vessel, PATH, law, **KW)
 
 
 def fresh_process_first_call():

@@ -60,5 +60,32 @@ def test_the_engine_computes_the_stored_numbers(case, stored):
     for what in ("status", "batch_status"):
         np.testing.assert_array_equal(now[what], stored[f"{key}__{what}"], err_msg=what)
     for what in ("log", "metrics", "batch_metrics"):
-        np.testing.assert_allclose(now[what], stored[f"{key}__{what}"], rtol=1e-12, atol=1e-12,
+        want = _without_not_applicable(case, what, stored[f"{key}__{what}"],
+                                       stored[f"{key}__columns"].tolist())
+        np.testing.assert_allclose(now[what], want, rtol=1e-12, atol=1e-12,
                                    equal_nan=True, err_msg=f"{key}: {what}")
+
+
+def _without_not_applicable(case, what, values, columns):
+    """The stored numbers, with NaN where the vessel's contract now declares a column or
+    metric not applicable (``VesselModel.not_applicable``: the kinematic model's tau_u,
+    tau_r, effort_tau_r, whose stored zeros meant nothing, and tv_n, whose stored value was
+    the variation of propeller speeds in m/s); every other number must stay the same."""
+    from usvlos._engine import LOOP_METRICS
+
+    vessel = _cases().VESSELS[case[1]]
+    out = np.array(values, dtype=float, copy=True)
+    for name in type(vessel).not_applicable():
+        if what == "log" and name in columns:
+            out[:, columns.index(name), :] = np.nan
+        elif what != "log" and name in LOOP_METRICS:
+            out[:, LOOP_METRICS.index(name)] = np.nan
+    return out
+
+
+def test_only_the_kinematic_model_declares_columns_and_metrics_not_applicable():
+    import usvlos as ul
+
+    assert ul.vessels.Vessel3DOF.not_applicable() == {}
+    assert set(ul.vessels.Kinematic.not_applicable()) == {"tau_u", "tau_r", "effort_tau_r",
+                                                          "tv_n"}

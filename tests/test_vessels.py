@@ -226,3 +226,48 @@ def test_derived_values_are_computed_once_and_cannot_be_changed_through_params()
                                                     (0, 22.0, 81.0)), yaw_damping=80.0)
     assert other.params()[ul.vessels.P_M11] == 170.0         # a new vessel, new values
     assert other.max_yaw_rate < 0.9 * otter.max_yaw_rate
+
+
+# ----------------------------------------------------------------------------------------
+# The contract and the registry (tests/test_vessel_contract.py runs a new vessel end to end)
+
+def test_the_builtin_contracts_name_their_slots_frames_and_channels():
+    from usvlos.vessels import Kinematic, Vessel3DOF, check_contract
+
+    for cls in (Vessel3DOF, Kinematic):
+        assert check_contract(cls) is cls
+        assert cls.STATES == ("x", "y", "psi", "u", "v", "r", "n1", "n2")
+        assert cls.VELOCITY == ("u", "v") and cls.VELOCITY_FRAME == "ground"
+    assert (Vessel3DOF.INPUTS, Vessel3DOF.INPUT_UNIT, Vessel3DOF.FORCES) == (("n1", "n2"),
+                                                                            "rad/s", True)
+    assert (Kinematic.INPUTS, Kinematic.INPUT_UNIT, Kinematic.FORCES) == (("u1", "u2"), "m/s",
+                                                                         False)
+    assert "no surge force or yaw moment" in Kinematic.not_applicable()["effort_tau_r"]
+    assert "not shaft speeds" in Kinematic.not_applicable()["tv_n"]
+
+
+def test_the_dead_kind_tag_is_gone_and_the_parameter_vectors_keep_their_layout():
+    from usvlos import vessels as V
+
+    for name in ("P_KIND", "KIND_3DOF", "KIND_KINEMATIC"):
+        assert not hasattr(V, name)
+    assert not hasattr(V.Otter(), "kind") and not hasattr(V.Kinematic(), "kind")
+    p = V.Otter().params()
+    assert p.shape == (V.N_VESSEL_PARAMS,) and p[0] == 0.0 and p[V.P_NSTRIP] == 20.0
+    assert V.Kinematic().params()[0] == 0.0
+
+
+def test_the_registry_finds_vessels_by_name_and_refuses_a_clash_and_unknown_keys():
+    from usvlos import vessels as V
+
+    assert {"otter", "kinematic", "vessel3dof"} <= set(V.VESSELS)
+    assert V.make_vessel("Otter").name == "Otter"
+    assert V.make_vessel("usvlos.vessels:Kinematic", max_yaw_rate=0.3).max_yaw_rate == 0.3
+    with pytest.raises(ValueError, match=r"vessel 'otter' takes no \['mas'\]; it takes \[.*'payload'"):
+        V.make_vessel("otter", mas=1.0)
+    with pytest.raises(ValueError, match="a vessel named 'otter' is already registered"):
+        V.register_vessel(V.Kinematic, "otter")
+    with pytest.raises(ValueError, match="vessel='nosuch' is not known; choose one of"):
+        V.make_vessel("nosuch")
+    with pytest.raises(ValueError, match="cannot import module 'nosuch_module'"):
+        V.make_vessel("nosuch_module:Boat")

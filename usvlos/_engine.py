@@ -248,6 +248,8 @@ def vessel_loop(vessel_cls):
     loop = _LOOPS.get(vessel_cls)
     if loop is not None:
         return loop
+    from usvlos.vessels import check_contract
+    check_contract(vessel_cls)
     f = _module_file(vessel_cls)
     h = hashlib.sha256(f"{vessel_cls.__module__}.{vessel_cls.__qualname__}".encode())
     h.update(str(vessel_cls.actuation).encode())

@@ -112,6 +112,11 @@ R_bad = 24 + len(HELD)
 N_ROWS = 25 + len(HELD)
 
 
+#: the vessel's declared velocity slots and frame (:class:`usvlos.vessels.VesselModel`),
+#: bound by :func:`bind` for each vessel class (these values: the built-in models')
+I_SURGE, I_SWAY, THROUGH_WATER = 3, 4, False
+
+
 #: the law steps as plain Python functions, by key, when numba's JIT is disabled
 #: (``NUMBA_DISABLE_JIT=1``, to step through a law with a debugger): the loop then runs as
 #: Python and calls a law step by its key in this table instead of through an address
@@ -441,8 +446,18 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                         dye = s[1] - y_end
                         if dxe * dxe + dye * dye <= end_r2:
                             done = True
-                    U = math.hypot(s[3], s[4])
-                    beta_c = math.atan2(s[4], s[3]) if U > 1e-9 else 0.0
+                    # the speed and crab angle over ground, from the vessel's declared
+                    # velocity slots (VesselModel.VELOCITY, bound as I_SURGE, I_SWAY)
+                    ug = s[I_SURGE]
+                    vg = s[I_SWAY]
+                    if THROUGH_WATER:  # VELOCITY_FRAME = "water": add the current now
+                        gw = g if g < kc else kc - 1
+                        cpsi = math.cos(s[2])
+                        spsi = math.sin(s[2])
+                        ug += current[i, gw, 0] * cpsi + current[i, gw, 1] * spsi
+                        vg += current[i, gw, 1] * cpsi - current[i, gw, 0] * spsi
+                    U = math.hypot(ug, vg)
+                    beta_c = math.atan2(vg, ug) if U > 1e-9 else 0.0
                     # the law's turn: its inputs (the fields of LawInputs), its step
                     law_in[0] = k * dt
                     law_in[1] = gp
@@ -677,7 +692,10 @@ def bind(vessel_cls, actuate, tag, cache):
     ns.update(_vessel_derivatives=vessel_cls.derivatives, _vessel_actuate=actuate,
               _vessel_after_step=(numba.njit(inline="always")(_no_after_step) if after is None
                                   else after),
-              HAS_AFTER_STEP=after is not None)
+              HAS_AFTER_STEP=after is not None,
+              I_SURGE=vessel_cls.STATES.index(vessel_cls.VELOCITY[0]),
+              I_SWAY=vessel_cls.STATES.index(vessel_cls.VELOCITY[1]),
+              THROUGH_WATER=vessel_cls.VELOCITY_FRAME == "water")
     out = _pytypes.SimpleNamespace()
     for name, opts in _BOUND:
         fn = globals()[name]

@@ -291,6 +291,12 @@ def _load(args):
         scenario, laws = load_scenario(args.scenario)
         if getattr(args, "duration", None) is not None:
             scenario = scenario.replace(duration=args.duration)
+    if getattr(args, "vessel", None):
+        from usvlos.vessels import make_vessel
+        try:
+            scenario = scenario.replace(vessel=make_vessel(args.vessel))
+        except ValueError as e:
+            raise CLIError(f"--vessel {args.vessel}: {e}") from None
     t_start = getattr(args, "t_start", None)
     if t_start is not None and not 0.0 <= t_start < scenario.duration:
         default = " (the default)" if t_start == T_START else ""
@@ -592,6 +598,9 @@ def _scenario_args(sp, mission=False, t_start=True):
                     "or .toml file")
     sp.add_argument("--duration", type=_finite_arg, help="override the duration, s (default: "
                     "the scenario's; 3600 s with --mission)")
+    sp.add_argument("--vessel", help="override the vessel: a registered name (otter, "
+                    "kinematic) or 'package.module:Factory' (default: the scenario's; the "
+                    "Otter with --mission)")
     if t_start:
         sp.add_argument("--t-start", type=_finite_arg, default=T_START,
                         help="start of the metrics window, s, in [0, duration): the approach "

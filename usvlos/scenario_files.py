@@ -11,7 +11,7 @@ A scenario file (read with the standard library's ``tomllib``) holds everything 
     guidance_rate = 10.0      # Hz
     seed = 0
 
-    [vessel]                  # model = "otter" | "kinematic"; other keys override fields
+    [vessel]                  # model = "otter" | "kinematic" | a registered or "module:Factory" vessel
     model = "otter"
 
     [path]                    # type = line | circle | waypoints | hermite | lawnmower | sampled | sine | mission
@@ -295,14 +295,15 @@ def _path(t, where, base):
 def _vessel(t, where):
     t = dict(_table(t, where))
     model = t.pop("model", "otter")
-    # the keys a model takes: Otter(payload, any field of Vessel3DOF), Kinematic's fields
-    classes = {"otter": (vessels.Otter, vessels.Vessel3DOF, {"payload"}),
-               "kinematic": (vessels.Kinematic, vessels.Kinematic, set())}
-    if model not in classes:
-        raise ValueError(f"{where}: model={model!r} must be 'otter' or 'kinematic'")
-    make, fields_of, extra = classes[model]
-    allowed = {f.name for f in dataclasses.fields(fields_of) if f.init} | extra
-    _take(t, where, allowed)
+    # a registered vessel (usvlos.vessels.register_vessel) or "package.module:Factory"; the
+    # other keys are the factory's keywords (Otter: payload and any field of Vessel3DOF)
+    if not isinstance(model, str):
+        raise ValueError(f"{where}: model={model!r} must be a vessel name")
+    try:
+        make, allowed = vessels.vessel_factory(model)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
+    _take(t, where, set(allowed))
     return make(**t)
 
 

@@ -402,6 +402,12 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         empty = last < float(t_start) - 1e-9
         if empty.any():
             metrics[np.ix_(empty, _WINDOW)] = np.nan
+    # what does not apply to the vessel is NaN (VesselModel.not_applicable says why)
+    for name in type(scenario.vessel).not_applicable():
+        if log and name in cols:
+            LOG[:, cols.index(name), :] = np.nan
+        if name in LOOP_METRICS:
+            metrics[:, LOOP_METRICS.index(name)] = np.nan
     res = Result(scenario=scenario, law=law, columns=cols, log=LOG if log else None,
                  status=status,
                  loop_metrics=metrics, metric_options=(t_start, float(eps)))
@@ -623,7 +629,11 @@ class Result:
         need = [c for c in METRIC_COLUMNS if c not in self.columns]
         if need:
             raise ValueError(f"metrics need the logged columns {need}")
-        return _metrics.compute(self["t"], self["y_e"], tau_r=self["tau_r"],
-                                n_cmd=(self["n1_cmd"], self["n2_cmd"]),
-                                t_start=t_start, eps=eps, end_time=self.end_time,
-                                kappa=self["kappa"])
+        table = _metrics.compute(self["t"], self["y_e"], tau_r=self["tau_r"],
+                                 n_cmd=(self["n1_cmd"], self["n2_cmd"]),
+                                 t_start=t_start, eps=eps, end_time=self.end_time,
+                                 kappa=self["kappa"])
+        for name in type(self.scenario.vessel).not_applicable():
+            if name in table.columns:    # NaN, as the loop's (VesselModel.not_applicable)
+                table[name] = np.nan
+        return table

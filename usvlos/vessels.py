@@ -18,7 +18,9 @@ Fossen's MSS ``otter.m`` (2026 inertia correction) for the Otter parameter value
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import inspect
 import math
 from dataclasses import dataclass, field
 
@@ -30,6 +32,11 @@ from usvlos.paths import _ssa1
 
 __all__ = [
     "VesselModel",
+    "VESSELS",
+    "register_vessel",
+    "vessel_factory",
+    "make_vessel",
+    "check_contract",
     "Vessel3DOF",
     "Kinematic",
     "Otter",
@@ -73,13 +80,14 @@ def hoerner_cd(beam, draft):
     return float(np.interp(beam / (2.0 * draft), _HOERNER_X, _HOERNER_Y))
 
 
-# Layout of the flat parameter vector of a 3-DOF vessel (read by the kernels).
-(P_KIND, P_MI11, P_MI22, P_MI23, P_MI33, P_M11, P_M22, P_M23, P_D11, P_D22, P_D33, P_DRQ,
+# Layout of the flat parameter vector of a 3-DOF vessel (read by the kernels). Slot 0 is
+# unused and 0 (it held a kind tag that nothing read): kept, so that the vectors of the
+# 3-DOF models, and the fingerprints of the sweep stores made with them, stay the same.
+(_P_UNUSED, P_MI11, P_MI22, P_MI23, P_MI33, P_M11, P_M22, P_M23, P_D11, P_D22, P_D33, P_DRQ,
  P_CF, P_L, P_NSTRIP, P_KPOS, P_KNEG, P_NMAX, P_NMIN, P_TN, P_YP, P_M33) = range(22)
-# Kinematic model layout (shares P_KIND, P_YP).
+# Kinematic model layout (shares P_YP).
 P_TPSI, P_RMAX = 2, 3
 N_VESSEL_PARAMS = 22
-KIND_3DOF, KIND_KINEMATIC = 0, 1
 # Floating-point contraction and reassociation in the dynamics kernels; NaN and infinity keep
 # their IEEE meaning (no 'nnan'/'ninf'), so a diverging run is still detected.
 _FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
@@ -108,11 +116,66 @@ class VesselModel:
     - ``max_speed``, ``max_yaw_rate``, ``max_dt``: its envelope, and
       ``check_initial(states)``: refuses initial states outside it.
 
-    The state vector of every model is ``[x, y, psi, u, v, r, n1, n2]`` (the log's columns);
-    a model with other actuators maps them onto ``n1, n2``.
+    The contract (class attributes, checked by :func:`check_contract` before the loop is
+    compiled for the class; the loop, the log and the metrics follow from it):
+
+    - ``STATES``: the names of the loop's eight state slots, in order; the first three are
+      the position and heading ``x, y, psi`` (the loop projects them onto the path). The log
+      shows the slots as its columns ``x, y, psi, u, v, r, n1, n2``, by position.
+    - ``VELOCITY``: the names of the two slots that hold the body-axis surge and sway
+      velocity, and ``VELOCITY_FRAME``: ``"ground"`` (over ground) or ``"water"`` (through
+      the water: the loop adds the current). The loop's speed ``U`` and crab angle
+      ``beta_c`` (the law's inputs, the log's ``U`` and ``beta_c``) are the velocity over
+      ground computed from them.
+    - ``INPUTS``: the names of the two actuation channels, the first two outputs of the
+      actuation kernel (logged as ``n1_cmd``, ``n2_cmd``), and ``INPUT_UNIT`` their unit;
+      ``FORCES``: whether its outputs ``tau_u, tau_r`` are the surge force and yaw moment the
+      actuators produce.
+    - What does not apply to a model is NaN in its results, for the reason
+      :meth:`not_applicable` gives: the columns ``tau_u``, ``tau_r`` and the metric
+      ``effort_tau_r`` without ``FORCES``; the metric ``tv_n`` (the total variation of the
+      shaft-speed commands, rad/s) when the channels are not shaft speeds
+      (``INPUT_UNIT != "rad/s"``).
+
+    A model is known by name to :func:`make_vessel`, scenario files (``[vessel] model =
+    "name"``) and the command line (``--vessel name``) once registered
+    (:func:`register_vessel`), or as ``"package.module:factory"`` without registering.
+    :func:`usvlos.testing.check_vessel` checks a model against its contract.
     """
 
+    #: the names of the eight state slots, in order (the first three: ``x, y, psi``)
+    STATES = ("x", "y", "psi", "u", "v", "r", "n1", "n2")
+    #: the slots of the body-axis surge and sway velocity, and their frame
+    VELOCITY = ("u", "v")
+    VELOCITY_FRAME = "ground"
+    #: the two actuation channels (logged as ``n1_cmd``, ``n2_cmd``) and their unit
+    INPUTS = ("n1", "n2")
+    INPUT_UNIT = "rad/s"
+    #: whether the actuation's ``tau_u, tau_r`` are the actuators' surge force and yaw moment
+    FORCES = True
+
     controller_design = None
+
+    @classmethod
+    def not_applicable(cls):
+        """``{column or metric: reason}``: what the model's results show as NaN, and why.
+
+        Examples
+        --------
+        >>> sorted(Kinematic.not_applicable())
+        ['effort_tau_r', 'tau_r', 'tau_u', 'tv_n']
+        >>> Vessel3DOF.not_applicable()
+        {}
+        """
+        out = {}
+        if not cls.FORCES:
+            why = (f"the {cls.__name__} model's actuation produces no surge force or yaw "
+                   "moment (FORCES = False)")
+            out.update(tau_u=why, tau_r=why, effort_tau_r=why)
+        if cls.INPUT_UNIT != "rad/s":
+            out["tv_n"] = (f"the {cls.__name__} model's actuation channels {cls.INPUTS} are not "
+                           f"shaft speeds (INPUT_UNIT = {cls.INPUT_UNIT!r}, not 'rad/s')")
+        return out
 
     def controller_vector(self, controller=None):
         """The flat controller parameters the loop reads (the default design when None)."""
@@ -248,10 +311,6 @@ class Vessel3DOF(VesselModel):
         return -self.k_neg * self.n_min ** 2, self.k_pos * self.n_max ** 2
 
     @property
-    def kind(self):
-        return KIND_3DOF
-
-    @property
     def max_speed(self):
         """Top speed in calm water, m/s: both propellers at ``n_max`` against the linear surge
         damping, ``2 f_max / D11`` (about 3.09 m/s for the Otter).
@@ -314,7 +373,6 @@ class Vessel3DOF(VesselModel):
         p = np.zeros(N_VESSEL_PARAMS)
         M = self.M
         Mi = np.linalg.inv(M)
-        p[P_KIND] = KIND_3DOF
         p[P_MI11], p[P_MI22], p[P_MI23], p[P_MI33] = Mi[0, 0], Mi[1, 1], Mi[1, 2], Mi[2, 2]
         p[P_M11], p[P_M22], p[P_M23], p[P_M33] = M[0, 0], M[1, 1], M[1, 2], M[2, 2]
         p[P_D11], p[P_D22], p[P_D33] = self.surge_damping, self.sway_damping, self.yaw_damping
@@ -422,6 +480,10 @@ class Kinematic(VesselModel):
     name: str = "Kinematic"
 
     actuation = "usvlos.vessels:_kinematic_actuate"
+    #: the actuation channels are the propeller speeds u1, u2 (m/s), and there are no forces
+    INPUTS = ("u1", "u2")
+    INPUT_UNIT = "m/s"
+    FORCES = False
 
     def __post_init__(self):
         check_positive("propeller_spacing", self.propeller_spacing)
@@ -432,10 +494,6 @@ class Kinematic(VesselModel):
     @property
     def a(self):
         return self.propeller_spacing
-
-    @property
-    def kind(self):
-        return KIND_KINEMATIC
 
     @property
     def max_speed(self):
@@ -450,7 +508,6 @@ class Kinematic(VesselModel):
 
     def params(self):
         p = np.zeros(N_VESSEL_PARAMS)
-        p[P_KIND] = KIND_KINEMATIC
         p[P_TPSI] = 0.0 if self.heading_time_constant is None else self.heading_time_constant
         p[P_RMAX] = self.max_yaw_rate
         p[P_YP] = 0.5 * self.propeller_spacing
@@ -717,3 +774,168 @@ Vessel3DOF.derivatives = staticmethod(_f3dof_model)
 Vessel3DOF.after_step = None            # a dynamic model derives nothing after a step
 Kinematic.derivatives = staticmethod(_kinematic_derivatives)
 Kinematic.after_step = staticmethod(_kinematic_outputs)
+
+
+# ----------------------------------------------------------------------------------------
+# The contract and the registry
+
+_FRAMES = ("ground", "water")
+
+
+def check_contract(cls):
+    """Refuse a vessel class whose contract (:class:`VesselModel`) is malformed.
+
+    Raises ValueError naming the attribute, its value and what is allowed; returns the
+    class.
+
+    Examples
+    --------
+    >>> check_contract(Kinematic) is Kinematic
+    True
+    """
+    name = getattr(cls, "__qualname__", repr(cls))
+    if not (isinstance(cls, type) and issubclass(cls, VesselModel)):
+        raise ValueError(f"{cls!r} is not a vessel class (a subclass of VesselModel)")
+    states = cls.STATES
+    if (not isinstance(states, tuple) or len(states) != 8
+            or not all(isinstance(s, str) and s.isidentifier() for s in states)
+            or len(set(states)) != 8):
+        raise ValueError(f"{name}.STATES={states!r} must be a tuple of 8 distinct names")
+    if states[:3] != ("x", "y", "psi"):
+        raise ValueError(f"{name}.STATES={states!r} must start with ('x', 'y', 'psi'): the "
+                         "loop projects the first three slots onto the path")
+    vel = cls.VELOCITY
+    if (not isinstance(vel, tuple) or len(vel) != 2 or vel[0] == vel[1]
+            or not all(v in states[3:] for v in vel)):
+        raise ValueError(f"{name}.VELOCITY={vel!r} must name two slots of STATES after "
+                         f"x, y, psi: {states[3:]}")
+    if cls.VELOCITY_FRAME not in _FRAMES:
+        raise ValueError(f"{name}.VELOCITY_FRAME={cls.VELOCITY_FRAME!r} must be one of "
+                         f"{_FRAMES}")
+    inputs = cls.INPUTS
+    if (not isinstance(inputs, tuple) or len(inputs) != 2
+            or not all(isinstance(s, str) and s.isidentifier() for s in inputs)
+            or inputs[0] == inputs[1]):
+        raise ValueError(f"{name}.INPUTS={inputs!r} must be a tuple of 2 distinct names")
+    if not (isinstance(cls.INPUT_UNIT, str) and cls.INPUT_UNIT):
+        raise ValueError(f"{name}.INPUT_UNIT={cls.INPUT_UNIT!r} must be a unit (a string)")
+    if not isinstance(cls.FORCES, bool):
+        raise ValueError(f"{name}.FORCES={cls.FORCES!r} must be True or False")
+    for attr in ("derivatives", "actuation"):
+        if getattr(cls, attr, None) is None:
+            raise ValueError(f"{name}.{attr} is missing: see VesselModel")
+    return cls
+
+
+#: the registered vessel factories, by lower-case name: ``(factory, keys it takes)``
+VESSELS = {}
+
+
+def _keys_of(factory, fields):
+    if fields is not None:
+        return frozenset(fields)
+    if isinstance(factory, type) and dataclasses.is_dataclass(factory):
+        return frozenset(f.name for f in dataclasses.fields(factory) if f.init)
+    sig = inspect.signature(factory)
+    return frozenset(n for n, q in sig.parameters.items()
+                     if q.kind in (q.POSITIONAL_OR_KEYWORD, q.KEYWORD_ONLY))
+
+
+def register_vessel(factory, name=None, *, fields=None):
+    """Register a vessel under ``name`` (default: the factory's name, case-insensitive).
+
+    One line makes a vessel known to :func:`make_vessel`, scenario files (``[vessel] model
+    = "<name>"``, its other keys the factory's keywords) and the command line
+    (``--vessel <name>``), as :func:`usvlos.guidance.law.register` does for a law. Returns
+    the factory, so it also works as a decorator.
+
+    Parameters
+    ----------
+    factory : VesselModel subclass or callable
+        A vessel class, or a function returning a vessel (e.g. :func:`Otter`).
+    name : str, optional
+    fields : iterable of str, optional
+        The keywords the factory takes (default: a dataclass's fields, else the names in
+        its signature).
+
+    Examples
+    --------
+    >>> register_vessel(Kinematic, "kinematic") is Kinematic
+    True
+    >>> make_vessel("kinematic", propeller_spacing=1.0).a
+    1.0
+    """
+    if not callable(factory):
+        raise ValueError(f"register_vessel({factory!r}): a vessel factory is a VesselModel "
+                         "subclass or a function returning a vessel")
+    if isinstance(factory, type):
+        check_contract(factory)
+    key = str(name or factory.__name__).lower()
+    old = VESSELS.get(key)
+    if old is not None and old[0] is not factory and (
+            (old[0].__module__, old[0].__qualname__) != (factory.__module__, factory.__qualname__)):
+        raise ValueError(f"a vessel named {key!r} is already registered ({old[0].__module__}."
+                         f"{old[0].__qualname__}); choose another name")
+    VESSELS[key] = (factory, _keys_of(factory, fields))
+    return factory
+
+
+def vessel_factory(name):
+    """``(factory, keys it takes)`` of a registered vessel name or ``"package.module:name"``.
+
+    Examples
+    --------
+    >>> vessel_factory("otter")[0].__name__
+    'Otter'
+    >>> vessel_factory("usvlos.vessels:Kinematic")[0].__name__
+    'Kinematic'
+    """
+    text = str(name)
+    if ":" in text:
+        import importlib
+
+        mod, _, qual = text.partition(":")
+        try:
+            obj = importlib.import_module(mod)
+        except ImportError as e:
+            raise ValueError(f"vessel={text!r}: cannot import module {mod!r} ({e})") from None
+        for part in qual.split("."):
+            obj = getattr(obj, part, None)
+            if obj is None:
+                raise ValueError(f"vessel={text!r}: module {mod!r} has no {qual!r}")
+        if isinstance(obj, type):
+            check_contract(obj)
+        elif not callable(obj):
+            raise ValueError(f"vessel={text!r} is not a vessel class or factory")
+        known = [v for v in VESSELS.values() if v[0] is obj]
+        return known[0] if known else (obj, _keys_of(obj, None))
+    try:
+        return VESSELS[text.lower()]
+    except KeyError:
+        raise ValueError(f"vessel={name!r} is not known; choose one of {sorted(VESSELS)} or "
+                         "give 'package.module:Factory'") from None
+
+
+def make_vessel(name, **params):
+    """Build a vessel from its registered name or ``"package.module:Factory"``; unknown
+    keywords are refused, naming the vessel and the keys it takes.
+
+    Examples
+    --------
+    >>> make_vessel("otter").name
+    'Otter'
+    """
+    factory, keys = vessel_factory(name)
+    unknown = sorted(set(params) - keys)
+    if unknown:
+        raise ValueError(f"vessel {name!r} takes no {unknown}; it takes {sorted(keys)}")
+    v = factory(**params)
+    if not isinstance(v, VesselModel):
+        raise ValueError(f"vessel {name!r}: its factory returned {v!r}, not a VesselModel")
+    return v
+
+
+register_vessel(Otter, "otter",
+                fields=[f.name for f in dataclasses.fields(Vessel3DOF) if f.init] + ["payload"])
+register_vessel(Vessel3DOF, "vessel3dof")
+register_vessel(Kinematic, "kinematic")

@@ -196,7 +196,9 @@ class Objective:
 
     A run that fails (non-finite state) or does not complete the path within the scenario's
     duration gets ``J = inf``, and so does a run whose window is empty (it ended before
-    ``t_start``: its metrics are NaN); :func:`tune` reads any NaN cost as ``inf`` too.
+    ``t_start``: its metrics are NaN); :func:`tune` reads any NaN cost as ``inf`` too. A
+    vessel without a yaw moment (``effort_tau_r`` not applicable,
+    :meth:`usvlos.vessels.VesselModel.not_applicable`) is scored by its RMS alone.
 
     Parameters
     ----------
@@ -227,7 +229,10 @@ class Objective:
         end = res.end_time
         t_end = np.where(np.isfinite(end), end, res.scenario.duration)
         window = np.maximum(t_end - self.t_start, 1e-9)
-        J = m["rms_ye"].to_numpy() + self.effort_weight * m["effort_tau_r"].to_numpy() / window
+        effort = m["effort_tau_r"].to_numpy()
+        if "effort_tau_r" in type(res.scenario.vessel).not_applicable():
+            effort = np.zeros_like(effort)   # no yaw moment (e.g. the kinematic model): no term
+        J = m["rms_ye"].to_numpy() + self.effort_weight * effort / window
         bad = ~np.isfinite(J) | res.failed
         if self.require_complete:
             bad |= ~np.isfinite(end)

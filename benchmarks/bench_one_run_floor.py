@@ -61,8 +61,10 @@ def engine_without_crossflow(crossflow=_no_crossflow, tag="no_crossflow"):
     computed by ``crossflow``: the real one gives the loop of usvlos, a test checks)."""
     f3dof = _rebuilt(V._f3dof, _crossflow=crossflow)
     derivatives = _rebuilt(V.Vessel3DOF.derivatives, _f3dof=f3dof)
-    vessel = types.SimpleNamespace(derivatives=derivatives, after_step=None)
     law, cls = ul.guidance.VFALOS, V.Vessel3DOF
+    # the 3-DOF class with its derivatives swapped: the same contract (named velocity slots)
+    vessel = types.SimpleNamespace(derivatives=derivatives, after_step=None, STATES=cls.STATES,
+                                   VELOCITY=cls.VELOCITY, VELOCITY_FRAME=cls.VELOCITY_FRAME)
     loop = _loop.bind(vessel, _engine.resolve(cls.actuation), f"bench_floor_{tag}", cache=False)
     return _engine.Engine(law, cls, loop=loop)
 

@@ -160,6 +160,12 @@ class Current:
     def is_constant(self):
         return self._table is None and self.speed_std == 0 and self.direction_std == 0
 
+    @property
+    def varies_in_time(self):
+        """Whether the current changes over a run (a time history or a random variation):
+        the simulation then samples it on the whole guidance-time grid."""
+        return not self.is_constant
+
     def sample(self, seeds, times, n):
         """NED current velocity per run on the time grid: ``(n, K, 2)``, ``K = 1`` if constant."""
         if self._table is not None:
@@ -222,7 +228,16 @@ class Disturbance:
         check_finite("mean", self.mean)
         _scalar(check_positive, "time_constant", self.time_constant)
 
+    @property
+    def varies_in_time(self):
+        """Whether the force changes over a run (some ``std`` is not zero). A subclass whose
+        ``sample`` varies in time otherwise must say so here: the simulation refuses a table
+        that changes in time from an element that declares itself constant."""
+        return any(self.std)
+
     def sample(self, seeds, times, n):
+        """Body-axis force and moment per run on the time grid: ``(n, K, 3)``, ``K = 1`` if
+        constant."""
         mean = np.asarray(self.mean)
         if not any(self.std):
             return np.broadcast_to(mean, (n, 1, 3)).copy()
@@ -272,7 +287,15 @@ class SensorNoise:
         _scalar(check_nonnegative, "heading_std", self.heading_std)
         _scalar(check_finite, "heading_bias", self.heading_bias)
 
+    @property
+    def varies_in_time(self):
+        """Whether the noise changes over a run (a standard deviation is not zero; the bias
+        alone is constant)."""
+        return self.position_std > 0 or self.heading_std > 0
+
     def sample(self, seeds, times, n):
+        """Noise on ``(x, y, psi)`` per run on the time grid: ``(n, K, 3)``, ``K = 1`` if
+        constant."""
         bias = np.array([0.0, 0.0, float(self.heading_bias)])
         if self.position_std == 0 and self.heading_std == 0:
             return np.zeros((n, 1, 3)) + bias

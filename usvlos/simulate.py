@@ -290,6 +290,33 @@ def _announce_long(n_runs, nsteps):
                       UserWarning, stacklevel=4)
 
 
+def _sample_element(name, element, seeds, times, n, width):
+    """The table of one environment element on the guidance-time grid ``times``, checked:
+    ``(n, len(times), width)`` if the element varies in time, else ``(n, 1, width)``.
+
+    Every element is given the whole grid, whether it varies or not: an element that
+    declares itself constant (``varies_in_time`` False) but whose table changes over the run
+    is refused, so that a time-varying element is never sampled once at t = 0 by mistake.
+    """
+    table = np.asarray(element.sample(seeds, times, n), dtype=float)
+    k = times.size
+    if table.ndim != 3 or table.shape[0] != n or table.shape[2] != width or (
+            table.shape[1] not in (1, k)):
+        raise ValueError(f"{name}={element!r}: its sample() gave a table of shape "
+                         f"{table.shape}; expected ({n}, 1, {width}) for an element constant "
+                         f"in time or ({n}, {k}, {width}) on the guidance-time grid")
+    if not element.varies_in_time:
+        if table.shape[1] > 1 and not np.array_equal(table, np.broadcast_to(
+                table[:, :1], table.shape), equal_nan=True):
+            moved = np.flatnonzero(np.any(table != table[:, :1], axis=(0, 2)))[0]
+            raise ValueError(
+                f"{name}={element!r} declares itself constant in time (varies_in_time is "
+                f"False) but its table changes over the run (at t = {times[moved]:g} s it "
+                "differs from t = 0); declare varies_in_time True for an element that varies")
+        table = table[:, :1]
+    return np.ascontiguousarray(table)
+
+
 def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None, eps=0.5,
               max_log_bytes=None):
     n = scenario.batch_size(law)
@@ -305,8 +332,9 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     disturbance = scenario.disturbance or _NO_DISTURBANCE
     noise_model = scenario.noise or _NO_NOISE
     k_env = nsteps // spg + 2                # guidance updates of the longest run
-    varying = [(not current.is_constant) * 2, any(disturbance.std) * 3,
-               (noise_model.position_std > 0 or noise_model.heading_std > 0) * 3]
+    # each element says whether it varies in time (the budget counts its table)
+    varying = [bool(current.varies_in_time) * 2, bool(disturbance.varies_in_time) * 3,
+               bool(noise_model.varies_in_time) * 3]
     env_bytes = 8 * n * k_env * sum(varying)  # time-varying environment tables
     worst = 8 * n * len(cols) * n_rows_max
     if worst + env_bytes > budget:
@@ -319,10 +347,10 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             "columns (columns=...), log less often (log_rate=...), keep only the metrics "
             "(log=False), or shorten the duration")
     seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
-    times = np.arange(k_env if any(varying) else 1) * (spg * scenario.dt)
-    cur = np.ascontiguousarray(current.sample(seeds, times, n))
-    dist = np.ascontiguousarray(disturbance.sample(seeds, times, n))
-    noise = np.ascontiguousarray(noise_model.sample(seeds, times, n))
+    times = np.arange(k_env) * (spg * scenario.dt)
+    cur = _sample_element("current", current, seeds, times, n, 2)
+    dist = _sample_element("disturbance", disturbance, seeds, times, n, 3)
+    noise = _sample_element("noise", noise_model, seeds, times, n, 3)
     X0, S0 = _initial_states(scenario, n)
     smode, SP = _speed_arrays(scenario, n)
     vessel = scenario.vessel

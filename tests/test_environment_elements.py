@@ -99,3 +99,134 @@ def test_the_builtins_say_whether_they_vary_in_time():
     assert ul.Disturbance(std=(0.0, 1.0, 0.0)).varies_in_time
     assert not ul.SensorNoise(heading_bias=0.1).varies_in_time
     assert ul.SensorNoise(position_std=0.2).varies_in_time
+
+
+# ----------------------------------------------------------------------------------------
+# A new element declared outside the package: one declaration, no edit of the loop
+
+
+@dataclass(frozen=True, eq=False)
+class WaveDrift(ul.environment.EnvironmentElement):
+    """A steady wave-drift force in NED: ``force`` N towards ``direction`` (rad from north),
+    fixed in the Earth frame whatever the boat's heading."""
+
+    force: float = 30.0
+    direction: float = np.pi / 2         # towards the east
+
+    frame = "ned"
+    varies_in_time = False
+
+    def __post_init__(self):
+        if not np.isfinite(self.force) or self.force < 0:
+            raise ValueError(f"force={self.force!r} must be a finite force >= 0 N")
+
+    def table(self, times, rng):
+        return np.array([self.force * np.cos(self.direction),
+                         self.force * np.sin(self.direction), 0.0])
+
+
+def _ned_to_body(force):
+    def at(t, psi):
+        c, s = np.cos(psi), np.sin(psi)
+        return np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1], force[2]])
+    return at
+
+
+def test_a_ned_force_declared_outside_the_package_is_rotated_at_each_rk4_stage():
+    drift = WaveDrift()
+    res = _run(environment=(drift,))
+    # two plain RK4 steps per logged row, the NED force rotated with each stage's heading
+    assert _replay_error(res, _ned_to_body(drift.table(None, None))) < 1e-9
+    # the same force taken in body axes (sway) is another run: the rotation matters
+    assert _replay_error(res, lambda t, psi: drift.table(None, None)) > 1e-4
+    # the force pushes the boat east, off its north-going line, to a steady offset: LOS has
+    # no integral action, so the cross-track error settles on the force's side (y_e > 0)
+    late = res.df[res.df["t"] >= 15.0]
+    assert late["y"].min() > 0.05
+    calm = _run().df
+    assert late["y"].mean() > calm[calm["t"] >= 15.0]["y"].mean() + 0.05
+
+
+def test_a_ned_force_turns_with_the_scenario():
+    """Rotating the path, the start and the NED force by 90 degrees rotates the track
+    (a body-axis force would turn with the boat in both, a NED force only with the frame)."""
+    north = ul.simulate(ul.vessels.Otter(), ul.paths.Line((0.0, 0.0), (300.0, 0.0)),
+                        ul.guidance.LOS(), duration=20.0, dt=DT, speed=1.5,
+                        initial=dict(y=5.0), environment=(WaveDrift(direction=np.pi / 2),))
+    east = ul.simulate(ul.vessels.Otter(), ul.paths.Line((0.0, 0.0), (0.0, 300.0)),
+                       ul.guidance.LOS(), duration=20.0, dt=DT, speed=1.5,
+                       initial=dict(x=-5.0, psi=np.pi / 2),
+                       environment=(WaveDrift(direction=np.pi),))
+    a, b = north.df, east.df
+    np.testing.assert_allclose(b["x"], -a["y"], atol=1e-6)
+    np.testing.assert_allclose(b["y"], a["x"], atol=1e-6)
+    np.testing.assert_allclose(b["y_e"], a["y_e"], atol=1e-6)
+
+
+def test_a_ned_force_runs_in_a_batch_and_a_sweep():
+    sc = ul.Scenario(ul.vessels.Otter(), ul.paths.Line((0.0, 0.0), (300.0, 0.0)),
+                     duration=20.0, dt=DT, speed=1.5, initial=dict(y=5.0),
+                     environment=[WaveDrift(force=40.0)])
+    deltas = np.array([4.0, 6.0, 8.0])
+    batch = ul.simulate(sc, ul.guidance.LOS(delta=deltas), log=False).metrics()
+    alone = [ul.simulate(sc, ul.guidance.LOS(delta=d), log=False).metrics() for d in deltas]
+    calm = ul.simulate(sc.replace(environment=()), ul.guidance.LOS(delta=deltas),
+                       log=False).metrics()
+    for j in range(3):                   # a run of a batch is the run alone
+        for m in ("iae", "rms_ye", "max_abs_ye"):
+            assert batch[m].iloc[j] == pytest.approx(alone[j][m].iloc[0], rel=1e-12)
+    # the force costs tracking accuracy (the runs settle off the line)
+    assert (batch["iae"].to_numpy() > calm["iae"].to_numpy() + 0.1).all()
+    table = ul.sweep(sc, ul.guidance.LOS, {"delta": deltas}, progress=False)
+    np.testing.assert_allclose(table["iae"].to_numpy(), batch["iae"].to_numpy(), rtol=1e-12)
+
+
+def test_the_elements_of_one_kind_add_up_and_the_builtins_are_elements():
+    d = ul.Disturbance(mean=(5.0, -3.0, 1.0))
+    base = _run(disturbance=d)
+    same = _run(environment=[d])
+    np.testing.assert_array_equal(base.df[STATE].to_numpy(), same.df[STATE].to_numpy())
+    half = ul.Disturbance(mean=(2.5, -1.5, 0.5))
+    twice = _run(environment=[half, half])
+    np.testing.assert_allclose(twice.df[STATE].to_numpy(), base.df[STATE].to_numpy(),
+                               rtol=0, atol=1e-9)
+
+
+def test_an_element_s_random_numbers_come_from_its_own_stream():
+    @dataclass(frozen=True, eq=False)
+    class Gust(ul.environment.EnvironmentElement):
+        varies_in_time = True
+
+        def table(self, times, rng):
+            return np.column_stack([rng.normal(size=times.size), np.zeros((times.size, 2))])
+
+    times = np.arange(5) * 0.1
+    a = Gust().sample(np.array([7, 7, 8]), times, 3, 3)
+    assert a.shape == (3, 5, 3)
+    np.testing.assert_array_equal(a[0], a[1])               # one seed, one realisation
+    assert not np.array_equal(a[0], a[2])
+    expected = ul.environment.run_generators(7, 3).normal(size=5)
+    np.testing.assert_array_equal(a[0, :, 0], expected)
+    assert not np.array_equal(Gust().sample(np.array([7]), times, 1, 4)[0, :, 0], expected)
+
+
+def test_a_declaration_is_checked():
+    with pytest.raises(ValueError, match="frame='sideways'"):
+        @dataclass(frozen=True, eq=False)
+        class Bad(ul.environment.EnvironmentElement):
+            frame = "sideways"
+    with pytest.raises(ValueError, match="acts_on"):
+        @dataclass(frozen=True, eq=False)
+        class Bad2(ul.environment.EnvironmentElement):
+            acts_on = "wind"
+    with pytest.raises(ValueError, match=r"environment\[0\]"):
+        ul.Scenario(ul.vessels.Otter(), ul.paths.Line((0, 0), (1, 0)), environment=[3.0])
+    with pytest.raises(ValueError, match="environment=.*sequence"):
+        ul.Scenario(ul.vessels.Otter(), ul.paths.Line((0, 0), (1, 0)), environment=WaveDrift())
+
+    @dataclass(frozen=True, eq=False)
+    class WrongWidth(WaveDrift):
+        def table(self, times, rng):
+            return np.zeros(2)
+    with pytest.raises(ValueError, match=r"gave shape \(2,\)"):
+        _run(environment=[WrongWidth()])

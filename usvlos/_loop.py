@@ -55,6 +55,7 @@ from usvlos.control import N_CONTROLLER_STATE
 from usvlos.guidance.kernels import _lenes_speed_law, _speed_law
 from usvlos.guidance.speed import SPEED_CONSTANT, SPEED_LENES
 from usvlos.paths import _point_at, _project_global, _project_window, _ssa1
+from usvlos.vessels import _sincos
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "HELD", "CARRIED", "BLOCK", "STOP_EVERY",
            "N_INPUTS", "LAW_STEP_SIGNATURE", "PY_STEPS", "bind"]
@@ -75,8 +76,10 @@ LOOP_METRICS = ("iae", "ise", "itae", "mean_abs_ye", "rms_ye", "max_abs_ye", "ov
 BLOCK = 64
 #: the loop looks at its stop flag every this many steps
 STOP_EVERY = 64
-#: the inputs the RK4 step holds over a step, one workspace row of ``BLOCK`` lanes each
-HELD = ("n1c", "n2c", "cn", "ce", "d0", "d1", "d2", "psi_d")
+#: the inputs the RK4 step holds over a step, one workspace row of ``BLOCK`` lanes each: the
+#: commands, the current (NED), the body force and moment, the desired heading, the NED force
+#: (rotated into body axes at each RK4 stage)
+HELD = ("n1c", "n2c", "cn", "ce", "d0", "d1", "d2", "psi_d", "e0", "e1")
 #: the other variables a run carries from one step to the next, in the order of its row of
 #: the carried workspace: (name, f/i/b for float, int, bool), stored as floats (exact for
 #: these ints); :func:`_load` and :func:`_store` follow it (a test pins them to it)
@@ -107,7 +110,7 @@ ST_END, ST_FAIL, ST_ROWS, ST_LAW, ST_LOG = range(len(STATUS))
 # inputs, the finite flag
 PITCH = BLOCK + 8
 R_S, R_K, R_A = 0, 8, 16
-R_n1c, R_n2c, R_cn, R_ce, R_d0, R_d1, R_d2, R_psi_d = range(24, 24 + len(HELD))
+R_n1c, R_n2c, R_cn, R_ce, R_d0, R_d1, R_d2, R_psi_d, R_e0, R_e1 = range(24, 24 + len(HELD))
 R_bad = 24 + len(HELD)
 N_ROWS = 25 + len(HELD)
 
@@ -232,10 +235,11 @@ def _load_held(Z, b):
     """The held inputs of lane ``b`` (in the order of :data:`HELD`)."""
     return (Z[R_n1c * PITCH + b], Z[R_n2c * PITCH + b], Z[R_cn * PITCH + b],
             Z[R_ce * PITCH + b], Z[R_d0 * PITCH + b], Z[R_d1 * PITCH + b],
-            Z[R_d2 * PITCH + b], Z[R_psi_d * PITCH + b])
+            Z[R_d2 * PITCH + b], Z[R_psi_d * PITCH + b], Z[R_e0 * PITCH + b],
+            Z[R_e1 * PITCH + b])
 
 
-def _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d):
+def _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d, e0, e1):
     """Keep the held inputs of lane ``b`` (in the order of :data:`HELD`)."""
     Z[R_n1c * PITCH + b] = n1c
     Z[R_n2c * PITCH + b] = n2c
@@ -245,44 +249,57 @@ def _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d):
     Z[R_d1 * PITCH + b] = d1
     Z[R_d2 * PITCH + b] = d2
     Z[R_psi_d * PITCH + b] = psi_d
+    Z[R_e0 * PITCH + b] = e0
+    Z[R_e1 * PITCH + b] = e1
 
 
-def _lane_derivatives(vp, Z, src, b):
+def _lane_derivatives(vp, Z, src, b, ned):
     """The vessel's derivatives for lane ``b``, from the state rows starting at ``src`` and
-    the held inputs of the lane."""
+    the held inputs of the lane; with ``ned``, the held NED force is rotated into body axes
+    with the stage's heading and added to the body force."""
+    psi = Z[(src + 2) * PITCH + b]
+    d0 = Z[R_d0 * PITCH + b]
+    d1 = Z[R_d1 * PITCH + b]
+    if ned:
+        c, sn = _sincos(psi)
+        e0 = Z[R_e0 * PITCH + b]
+        e1 = Z[R_e1 * PITCH + b]
+        d0 = d0 + (c * e0 + sn * e1)
+        d1 = d1 + (c * e1 - sn * e0)
     return _vessel_derivatives(
-        vp, Z[(src + 2) * PITCH + b], Z[(src + 3) * PITCH + b], Z[(src + 4) * PITCH + b],
+        vp, psi, Z[(src + 3) * PITCH + b], Z[(src + 4) * PITCH + b],
         Z[(src + 5) * PITCH + b], Z[(src + 6) * PITCH + b], Z[(src + 7) * PITCH + b],
         Z[R_n1c * PITCH + b], Z[R_n2c * PITCH + b], Z[R_cn * PITCH + b], Z[R_ce * PITCH + b],
-        Z[R_d0 * PITCH + b], Z[R_d1 * PITCH + b], Z[R_d2 * PITCH + b], Z[R_psi_d * PITCH + b])
+        d0, d1, Z[R_d2 * PITCH + b], Z[R_psi_d * PITCH + b])
 
 
-def _rk4_block(vp, Z, nb, h):
+def _rk4_block(vp, Z, nb, h, ned=False):
     """One classical Runge-Kutta step of lanes ``0..nb-1`` of the workspace, inputs held.
 
     Each stage is one loop over the lanes: the lanes are independent and every access is at
     a fixed row of ``Z`` (rows ``PITCH`` apart), so the compiler turns the loop into vector
     instructions, several runs per instruction (``nb <= BLOCK`` must be visible to it).
+    ``ned``: a NED force is held (rows ``R_e0``, ``R_e1``), rotated at each stage.
     """
     h2 = 0.5 * h
     nb = min(nb, BLOCK)                # the bound lets the compiler prove lanes apart
     for b in range(nb):
-        d = _lane_derivatives(vp, Z, R_S, b)
+        d = _lane_derivatives(vp, Z, R_S, b, ned)
         for j in range(8):
             Z[(R_A + j) * PITCH + b] = d[j]
             Z[(R_K + j) * PITCH + b] = Z[(R_S + j) * PITCH + b] + h2 * d[j]
     for b in range(nb):
-        d = _lane_derivatives(vp, Z, R_K, b)
+        d = _lane_derivatives(vp, Z, R_K, b, ned)
         for j in range(8):
             Z[(R_A + j) * PITCH + b] += 2.0 * d[j]
             Z[(R_K + j) * PITCH + b] = Z[(R_S + j) * PITCH + b] + h2 * d[j]
     for b in range(nb):
-        d = _lane_derivatives(vp, Z, R_K, b)
+        d = _lane_derivatives(vp, Z, R_K, b, ned)
         for j in range(8):
             Z[(R_A + j) * PITCH + b] += 2.0 * d[j]
             Z[(R_K + j) * PITCH + b] = Z[(R_S + j) * PITCH + b] + h * d[j]
     for b in range(nb):
-        d = _lane_derivatives(vp, Z, R_K, b)
+        d = _lane_derivatives(vp, Z, R_K, b, ned)
         bad = 0.0
         for j in range(8):
             x = Z[(R_S + j) * PITCH + b] + h / 6.0 * (Z[(R_A + j) * PITCH + b] + d[j])
@@ -293,9 +310,9 @@ def _rk4_block(vp, Z, nb, h):
 
 def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, closed,
                path_length, back, ahead, law_params, speed_mode, speed_params, initial_states,
-               initial_s, current, disturbance, noise, dt, nsteps, steps_per_update,
-               log_every, stop_at_end, log_index, log, store_log, metric_options, metrics,
-               status, stop):
+               initial_s, current, disturbance, noise, ned_force, dt, nsteps,
+               steps_per_update, log_every, stop_at_end, log_index, log, store_log,
+               metric_options, metrics, status, stop):
     """Runs ``i0 .. i0+nb-1`` side by side, step by step: each run's guidance, log and
     metrics in turn (its loop variables kept in a row of ``W``), then one vectorised RK4 step
     of all of them."""
@@ -318,6 +335,8 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
     kc = current.shape[1]
     kn = noise.shape[1]
     kd = disturbance.shape[1]
+    ke = ned_force.shape[1]            # 0: no NED force (the RK4 step skips its rotation)
+    ned = ke > 0
     ncol = log_index.shape[0]
     x_end, y_end = _point_at(segments, closed, path_length, path_length)[:2]
     end_r2 = 4.0 * ahead * ahead
@@ -340,7 +359,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                       law_out)
         n1c = 0.0
         n2c = 0.0
-        cn = ce = d0 = d1 = d2 = 0.0
+        cn = ce = d0 = d1 = d2 = e0 = e1 = 0.0
         tau_u = 0.0
         tau_r = 0.0
         r_d = 0.0
@@ -373,7 +392,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
         status[i, ST_LOG] = 0
         for j in range(8):
             Z[(R_S + j) * PITCH + b] = s[j]
-        _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+        _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d, e0, e1)
         _store(W, b, tau_u, tau_r, r_d, chi_d, U_d, e_v, sp, xp, yp, gp, kap, ye, U, beta_c,
                s_prev, m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0, m_prev_t,
                m_prev_ay, m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far, m_settle, m_kprev,
@@ -405,7 +424,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
             i = i0 + b
             cs = CS[b]
             lane_states = LS[b * 4 * ns:(b + 1) * 4 * ns]
-            n1c, n2c, cn, ce, d0, d1, d2, psi_d = _load_held(Z, b)
+            n1c, n2c, cn, ce, d0, d1, d2, psi_d, e0, e1 = _load_held(Z, b)
             (tau_u, tau_r, r_d, chi_d, U_d, e_v, sp, xp, yp, gp, kap, ye, U, beta_c, s_prev,
              m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0, m_prev_t, m_prev_ay,
              m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far, m_settle, m_kprev, m_xside,
@@ -577,6 +596,10 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                 d0 = disturbance[i, gd, 0]
                 d1 = disturbance[i, gd, 1]
                 d2 = disturbance[i, gd, 2]
+                if ned:
+                    ge = g if g < ke else ke - 1
+                    e0 = ned_force[i, ge, 0]
+                    e1 = ned_force[i, ge, 1]
                 ended = False
                 break
             if ended:
@@ -600,7 +623,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                 n_live += 1
                 for j in range(8):
                     Z[(R_S + j) * PITCH + b] = s[j]
-                _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d)
+                _store_held(Z, b, n1c, n2c, cn, ce, d0, d1, d2, psi_d, e0, e1)
                 _store(W, b, tau_u, tau_r, r_d, chi_d, U_d, e_v, sp, xp, yp, gp, kap, ye, U,
                        beta_c, s_prev, m_iae, m_ise, m_itae, m_dur, m_eff, m_tv, m_max, m_t0,
                        m_prev_t, m_prev_ay, m_prev_tau, m_prev_n1, m_prev_n2, m_side, m_far,
@@ -608,7 +631,7 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
                        m_phase, first, m_prev_in, m_beyond, m_pending)
         if n_live == 0:
             break
-        _rk4_block(vp, Z, nb, dt)
+        _rk4_block(vp, Z, nb, dt, ned)
         kg += 1
         if kg == spg:
             kg = 0
@@ -620,8 +643,9 @@ def _run_block(law_step, n_law_states, i0, nb, vp, controller_params, segments, 
 
 def run_serial(law_step, n_law_states, vessel_params, controller_params, segments, closed,
                path_length, back, ahead, law_params, speed_mode, speed_params, initial_states,
-               initial_s, current, disturbance, noise, dt, nsteps, steps_per_update, log_every,
-               stop_at_end, log_index, log, store_log, metric_options, metrics, status, stop):
+               initial_s, current, disturbance, noise, ned_force, dt, nsteps, steps_per_update,
+               log_every, stop_at_end, log_index, log, store_log, metric_options, metrics,
+               status, stop):
     """Run every run of a batch, ``BLOCK`` runs side by side at a time (the caller shares
     batches over threads).
 
@@ -636,6 +660,8 @@ def run_serial(law_step, n_law_states, vessel_params, controller_params, segment
     initial_states : (N, 8) ``[x, y, psi, u, v, r, n1, n2]``; initial_s : (N,) arc length to
         start the projection from (NaN: the closest point)
     current, disturbance, noise : (N, K, 2), (N, K, 3), (N, K, 3) tables on the guidance grid
+    ned_force : (N, K, 2) force in NED (north, east; N) on the guidance grid, rotated into
+        body axes at each RK4 stage; ``K = 0``: none
     dt, nsteps, steps_per_update, log_every : the step, the steps, the steps per guidance
         update and per log row
     stop_at_end : stop a run at the end of an open path
@@ -654,8 +680,8 @@ def run_serial(law_step, n_law_states, vessel_params, controller_params, segment
         _run_block(law_step, n_law_states, i0, min(BLOCK, n - i0), vessel_params,
                    controller_params, segments, closed, path_length, back, ahead, law_params,
                    speed_mode, speed_params, initial_states, initial_s, current, disturbance,
-                   noise, dt, nsteps, steps_per_update, log_every, stop_at_end, log_index, log,
-                   store_log, metric_options, metrics, status, stop)
+                   noise, ned_force, dt, nsteps, steps_per_update, log_every, stop_at_end,
+                   log_index, log, store_log, metric_options, metrics, status, stop)
 
 
 # what bind compiles, with numba's options, in the order of the calls

@@ -1,17 +1,24 @@
 """Environment: ocean current, disturbance forces and sensor noise, seeded and batch-aware.
 
-Each element compiles to arrays on the guidance-time grid that the simulation kernel reads:
-``(N, K, 2)`` current velocity in NED (north, east), ``(N, K, 3)`` disturbance force and
-moment in body axes, ``(N, K, 3)`` measurement noise on ``(x, y, psi)``. ``K = 1`` means
-constant in time. Random quantities come from ``numpy.random.Generator`` streams derived
-from one integer seed per run, with separate child streams for current, disturbance and
-noise (so switching noise on does not change the current a run sees).
+Every element is a declaration (a frozen dataclass subclassing :class:`EnvironmentElement`):
+what it acts on (``acts_on``: a force, the current or the measurements), the frame of a force
+(``frame``: body axes or NED, which the simulation loop rotates into body axes at each RK4
+stage), whether it varies in time (``varies_in_time``) and how it is sampled (``table``, a
+function of the run's guidance times and its seeded generator). The simulation samples each
+element on the guidance-time grid and sums the elements of each kind into the tables the
+loop reads: ``(N, K, 2)`` current velocity in NED (north, east), ``(N, K, 3)`` force and
+moment in body axes, ``(N, K, 2)`` force in NED, ``(N, K, 3)`` measurement noise on
+``(x, y, psi)``. ``K = 1`` means constant in time. Random quantities come from
+``numpy.random.Generator`` streams derived from one integer seed per run, with separate
+child streams for current, disturbance and noise (so switching noise on does not change the
+current a run sees) and one more for each element of a scenario's ``environment``.
 """
 
 from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -25,13 +32,23 @@ from usvlos._validate import (
     check_positive,
 )
 
-__all__ = ["Current", "Disturbance", "SensorNoise", "run_generators"]
+__all__ = ["EnvironmentElement", "Current", "Disturbance", "SensorNoise", "run_generators",
+           "ACTS_ON", "FRAMES", "FIRST_ELEMENT_STREAM"]
 
 _STREAM_CURRENT, _STREAM_DISTURBANCE, _STREAM_NOISE = 0, 1, 2
+#: the stream of the first element of a scenario's ``environment`` (the next ones follow)
+FIRST_ELEMENT_STREAM = 3
+#: what an element acts on, and the width of its table: a force (surge or north N, sway or
+#: east N, yaw moment N m), the current (north, east velocity m/s) or the measurements
+#: (noise on x m, y m, psi rad)
+ACTS_ON = {"force": 3, "current": 2, "noise": 3}
+#: the frames a force may act in: body axes, or NED (rotated into body axes by the loop)
+FRAMES = ("body", "ned")
 
 
 def run_generators(seed, stream):
-    """The generator of one run's ``stream`` (0 current, 1 disturbance, 2 noise).
+    """The generator of one run's ``stream`` (0 current, 1 disturbance, 2 noise, 3 and
+    above the elements of a scenario's ``environment``).
 
     Examples
     --------
@@ -43,9 +60,13 @@ def run_generators(seed, stream):
     if (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, numbers.Integral)
             or not 0 <= seed < 2 ** 63):
         raise ValueError(f"seed={seed!r} must be an integer in [0, 2**63)")
-    if stream not in (0, 1, 2):
-        raise ValueError(f"stream={stream!r} must be 0 (current), 1 (disturbance) or 2 (noise)")
-    return np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(3)[stream])
+    if (isinstance(stream, (bool, np.bool_)) or not isinstance(stream, numbers.Integral)
+            or not 0 <= stream < 2 ** 32):
+        raise ValueError(f"stream={stream!r} must be an integer in [0, 2**32): 0 (current), 1 "
+                         "(disturbance), 2 (noise), 3 and above (a scenario's environment "
+                         "elements, in order)")
+    # the child ``stream`` of the run's seed (what SeedSequence(seed).spawn gives)
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(stream),)))
 
 
 def _gauss_markov(rng, n, alpha, sigma):
@@ -79,8 +100,96 @@ def _per_run(seeds, stream, make):
     return np.stack(out)
 
 
+class EnvironmentElement:
+    """The base of an environment element: one declaration says what it acts on, in which
+    frame, whether it varies in time and how it is sampled.
+
+    A subclass is a frozen dataclass (``@dataclass(frozen=True, eq=False)``, its parameters
+    validated in ``__post_init__``) that declares
+
+    - ``acts_on`` (class attribute, one of :data:`ACTS_ON`): ``"force"`` (default),
+      ``"current"`` or ``"noise"``;
+    - ``frame`` (class attribute, one of :data:`FRAMES`, for a force): ``"body"`` (default)
+      or ``"ned"``: the loop rotates a NED force into body axes with the heading at each
+      RK4 stage (the yaw moment is the same in both frames);
+    - ``varies_in_time`` (a property): True when its table changes over a run. The
+      simulation gives every element the whole guidance-time grid and refuses a table that
+      changes from an element declared constant;
+    - ``table(times, rng)``: its values at the guidance times ``times`` (s, from 0) of one
+      run, drawn from the run's generator ``rng`` when random: ``(len(times), width)``, or
+      ``(width,)`` for a constant, ``width`` from :data:`ACTS_ON`. A run shares the table
+      of a run with the same seed.
+
+    Elements are given to :class:`usvlos.Scenario` as ``environment=(...)``; the elements of
+    one kind add up.
+
+    Examples
+    --------
+    A steady wave-drift force of 20 N towards the east (NED), the same for every run:
+
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True, eq=False)
+    ... class Drift(EnvironmentElement):
+    ...     force: float = 20.0
+    ...     frame = "ned"
+    ...     varies_in_time = False
+    ...     def table(self, times, rng):
+    ...         return np.array([0.0, self.force, 0.0])
+    >>> Drift().sample(np.array([1, 2]), np.arange(3) * 0.1, 2, 3).shape
+    (2, 1, 3)
+    """
+
+    acts_on: ClassVar[str] = "force"
+    frame: ClassVar[str] = "body"
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.acts_on not in ACTS_ON:
+            raise ValueError(f"{cls.__name__}.acts_on={cls.acts_on!r} must be one of "
+                             f"{sorted(ACTS_ON)}")
+        if cls.frame not in FRAMES:
+            raise ValueError(f"{cls.__name__}.frame={cls.frame!r} must be one of {FRAMES}")
+        if cls.frame == "ned" and cls.acts_on != "force":
+            raise ValueError(f"{cls.__name__}.frame='ned' is for a force; acts_on="
+                             f"{cls.acts_on!r} has no frame to choose (keep 'body')")
+
+    @property
+    def width(self):
+        """The number of values of the element's table at one time (:data:`ACTS_ON`)."""
+        return ACTS_ON[self.acts_on]
+
+    @property
+    def batch_size(self):
+        """The number of runs its parameters give (None: any batch)."""
+        return None
+
+    @property
+    def varies_in_time(self):
+        raise NotImplementedError(f"{type(self).__name__} must declare varies_in_time "
+                                  "(True or False)")
+
+    def table(self, times, rng):
+        raise NotImplementedError(f"{type(self).__name__} must declare table(times, rng)")
+
+    def sample(self, seeds, times, n, stream=FIRST_ELEMENT_STREAM):
+        """The element's table for each of ``n`` runs: ``(n, K, width)``, ``K`` 1 or
+        ``len(times)``, each run's from its seed's generator of ``stream``."""
+        k, w = times.size, self.width
+
+        def make(rng):
+            a = np.asarray(self.table(times, rng), dtype=float)
+            given = a.shape
+            if a.ndim == 1:
+                a = a[None, :]
+            if a.ndim != 2 or a.shape[1] != w or a.shape[0] not in (1, k):
+                raise ValueError(f"{self!r}.table(times, rng) gave shape {given}; expected "
+                                 f"({w},), (1, {w}) or ({k}, {w}) for {k} guidance times")
+            return a
+        return _per_run(seeds, stream, make)
+
+
 @dataclass(frozen=True, eq=False)
-class Current:
+class Current(EnvironmentElement):
     """Irrotational ocean current, ``direction`` = the NED direction the water flows towards.
 
     Constant by default; ``speed_std`` / ``direction_std`` add a stationary first-order
@@ -107,6 +216,7 @@ class Current:
     [0.2598 0.15  ]
     """
 
+    acts_on: ClassVar[str] = "current"
     speed: float = 0.0
     direction: float = 0.0
     speed_std: float = 0.0
@@ -166,8 +276,9 @@ class Current:
         the simulation then samples it on the whole guidance-time grid."""
         return not self.is_constant
 
-    def sample(self, seeds, times, n):
-        """NED current velocity per run on the time grid: ``(n, K, 2)``, ``K = 1`` if constant."""
+    def sample(self, seeds, times, n, stream=None):
+        """NED current velocity per run on the time grid: ``(n, K, 2)``, ``K = 1`` if constant
+        (from stream 0 of each run's seed, whatever ``stream``)."""
         if self._table is not None:
             t, cn, ce = self._table
             v = np.stack([np.interp(times, t, cn), np.interp(times, t, ce)], axis=-1)
@@ -190,7 +301,7 @@ class Current:
 
 
 @dataclass(frozen=True, eq=False)
-class Disturbance:
+class Disturbance(EnvironmentElement):
     """Random (wind- and wave-like) disturbance forces in body axes, Gauss-Markov, seeded.
 
     ``tau_d = mean + e``, each component of ``e`` a stationary first-order Gauss-Markov process
@@ -235,9 +346,9 @@ class Disturbance:
         that changes in time from an element that declares itself constant."""
         return any(self.std)
 
-    def sample(self, seeds, times, n):
+    def sample(self, seeds, times, n, stream=None):
         """Body-axis force and moment per run on the time grid: ``(n, K, 3)``, ``K = 1`` if
-        constant."""
+        constant (from stream 1 of each run's seed, whatever ``stream``)."""
         mean = np.asarray(self.mean)
         if not any(self.std):
             return np.broadcast_to(mean, (n, 1, 3)).copy()
@@ -251,7 +362,7 @@ class Disturbance:
 
 
 @dataclass(frozen=True, eq=False)
-class SensorNoise:
+class SensorNoise(EnvironmentElement):
     """White Gaussian measurement noise on position (each axis) and heading, seeded, plus a
     constant compass bias.
 
@@ -278,6 +389,7 @@ class SensorNoise:
     (2, 1, 3) [0.05 0.05]
     """
 
+    acts_on: ClassVar[str] = "noise"
     position_std: float = 0.0
     heading_std: float = 0.0
     heading_bias: float = 0.0
@@ -293,9 +405,9 @@ class SensorNoise:
         alone is constant)."""
         return self.position_std > 0 or self.heading_std > 0
 
-    def sample(self, seeds, times, n):
+    def sample(self, seeds, times, n, stream=None):
         """Noise on ``(x, y, psi)`` per run on the time grid: ``(n, K, 3)``, ``K = 1`` if
-        constant."""
+        constant (from stream 2 of each run's seed, whatever ``stream``)."""
         bias = np.array([0.0, 0.0, float(self.heading_bias)])
         if self.position_std == 0 and self.heading_std == 0:
             return np.zeros((n, 1, 3)) + bias

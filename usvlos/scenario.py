@@ -15,7 +15,7 @@ import numpy as np
 
 from usvlos._validate import check_angle, check_finite, check_positive
 from usvlos.control import ControllerParams
-from usvlos.environment import Current, Disturbance, SensorNoise
+from usvlos.environment import Current, Disturbance, EnvironmentElement, SensorNoise
 from usvlos.guidance.speed import SpeedLaw
 from usvlos.vessels import VesselModel
 
@@ -120,6 +120,12 @@ class Scenario:
         Stop a run when it reaches the end of an open path.
     search_window : (float, float)
         How far back and ahead (m of arc length) the projection may move per update (> 0).
+    environment : sequence of EnvironmentElement
+        More environment elements (declarations of
+        :class:`usvlos.environment.EnvironmentElement`: forces in body axes or NED,
+        currents, measurement noise), added to ``current``, ``disturbance`` and ``noise``;
+        the element at position ``j`` draws its random numbers from stream ``3 + j`` of each
+        run's seed.
     """
 
     vessel: object
@@ -137,6 +143,7 @@ class Scenario:
     log_rate: float | None = None
     stop_at_end: bool = True
     search_window: tuple = (5.0, 5.0)
+    environment: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.vessel, VesselModel):
@@ -190,6 +197,7 @@ class Scenario:
             v = getattr(self, name)
             if v is not None and not isinstance(v, cls):
                 raise ValueError(f"{name}={v!r} must be a {cls.__name__} or None")
+        self._check_environment()
         self._check_speed()
         self._check_initial()
         _check_seed(self.seed)
@@ -202,6 +210,19 @@ class Scenario:
             _scalar_positive(f"search_window {name}", v)
         if not isinstance(self.stop_at_end, (bool, np.bool_)):
             raise ValueError(f"stop_at_end={self.stop_at_end!r} must be True or False")
+
+    def _check_environment(self):
+        env = self.environment
+        if isinstance(env, (str, bytes, dict, EnvironmentElement)) or not hasattr(env, "__len__"):
+            raise ValueError(f"environment={env!r} must be a sequence (a tuple or list) of "
+                             "environment elements (instances of "
+                             "usvlos.environment.EnvironmentElement)")
+        env = tuple(env)
+        for j, el in enumerate(env):
+            if not isinstance(el, EnvironmentElement):
+                raise ValueError(f"environment[{j}]={el!r} must be an environment element "
+                                 "(an instance of usvlos.environment.EnvironmentElement)")
+        object.__setattr__(self, "environment", env)
 
     def _check_speed(self):
         vmax = self.vessel.max_speed
@@ -277,6 +298,9 @@ class Scenario:
                 sizes[f"initial[{key!r}]"] = np.size(v)
         if self.current is not None and self.current.batch_size is not None:
             sizes["current"] = self.current.batch_size
+        for j, el in enumerate(self.environment):
+            if el.batch_size is not None:
+                sizes[f"environment[{j}]"] = el.batch_size
         if not isinstance(self.speed, SpeedLaw) and np.ndim(self.speed) == 1:
             sizes["speed"] = np.size(self.speed)
         if np.ndim(self.seed) == 1:

@@ -35,7 +35,7 @@ from usvlos import metrics as _metrics
 from usvlos._engine import COLUMNS, LOOP_METRICS, STATUS, log_columns
 from usvlos._lazy import pandas as pd
 from usvlos._validate import as_batch
-from usvlos.environment import Current, Disturbance, SensorNoise
+from usvlos.environment import FIRST_ELEMENT_STREAM, Current, Disturbance, SensorNoise
 from usvlos.guidance.law import GuidanceLaw
 from usvlos.guidance.speed import SPEED_CONSTANT, SpeedLaw
 from usvlos.scenario import INITIAL_KEYS as _INITIAL_KEYS
@@ -290,7 +290,7 @@ def _announce_long(n_runs, nsteps):
                       UserWarning, stacklevel=4)
 
 
-def _sample_element(name, element, seeds, times, n, width):
+def _sample_element(name, element, seeds, times, n, width, stream=None):
     """The table of one environment element on the guidance-time grid ``times``, checked:
     ``(n, len(times), width)`` if the element varies in time, else ``(n, 1, width)``.
 
@@ -298,7 +298,8 @@ def _sample_element(name, element, seeds, times, n, width):
     declares itself constant (``varies_in_time`` False) but whose table changes over the run
     is refused, so that a time-varying element is never sampled once at t = 0 by mistake.
     """
-    table = np.asarray(element.sample(seeds, times, n), dtype=float)
+    table = np.asarray(element.sample(seeds, times, n) if stream is None
+                       else element.sample(seeds, times, n, stream), dtype=float)
     k = times.size
     if table.ndim != 3 or table.shape[0] != n or table.shape[2] != width or (
             table.shape[1] not in (1, k)):
@@ -315,6 +316,44 @@ def _sample_element(name, element, seeds, times, n, width):
                 "differs from t = 0); declare varies_in_time True for an element that varies")
         table = table[:, :1]
     return np.ascontiguousarray(table)
+
+
+def _add(total, table):
+    """The sum of two environment tables, ``(n, 1 or K, w)`` each (None: nothing yet)."""
+    if total is None:
+        return table
+    return np.ascontiguousarray(total + table)      # broadcast over time
+
+
+def _environment_tables(scenario, current, disturbance, noise_model, seeds, times, n):
+    """The loop's environment tables: the current (NED), the body force and moment, the NED
+    force (``(n, 0, 2)`` when there is none) and the measurement noise, each the sum of the
+    scenario's elements of that kind on the guidance-time grid ``times``.
+
+    The scenario's ``current``, ``disturbance`` and ``noise`` (streams 0, 1, 2 of each run's
+    seed), then its ``environment`` elements (stream ``3 + j``): a NED force's moment adds to
+    the body moment (the yaw moment is the same in both frames).
+    """
+    cur = _sample_element("current", current, seeds, times, n, 2)
+    dist = _sample_element("disturbance", disturbance, seeds, times, n, 3)
+    noise = _sample_element("noise", noise_model, seeds, times, n, 3)
+    ned = None
+    for j, el in enumerate(scenario.environment):
+        table = _sample_element(f"environment[{j}]", el, seeds, times, n, el.width,
+                                stream=FIRST_ELEMENT_STREAM + j)
+        if el.acts_on == "current":
+            cur = _add(cur, table)
+        elif el.acts_on == "noise":
+            noise = _add(noise, table)
+        elif el.frame == "ned":
+            ned = _add(ned, table[:, :, :2])
+            dist = _add(dist, np.concatenate([np.zeros_like(table[:, :, :2]),
+                                              table[:, :, 2:]], axis=2))
+        else:
+            dist = _add(dist, table)
+    if ned is None:
+        ned = np.zeros((n, 0, 2))
+    return cur, dist, np.ascontiguousarray(ned), noise
 
 
 def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None, eps=0.5,
@@ -334,7 +373,8 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
     k_env = nsteps // spg + 2                # guidance updates of the longest run
     # each element says whether it varies in time (the budget counts its table)
     varying = [bool(current.varies_in_time) * 2, bool(disturbance.varies_in_time) * 3,
-               bool(noise_model.varies_in_time) * 3]
+               bool(noise_model.varies_in_time) * 3] + [
+        bool(el.varies_in_time) * el.width for el in scenario.environment]
     env_bytes = 8 * n * k_env * sum(varying)  # time-varying environment tables
     worst = 8 * n * len(cols) * n_rows_max
     if worst + env_bytes > budget:
@@ -348,9 +388,8 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             "(log=False), or shorten the duration")
     seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
     times = np.arange(k_env) * (spg * scenario.dt)
-    cur = _sample_element("current", current, seeds, times, n, 2)
-    dist = _sample_element("disturbance", disturbance, seeds, times, n, 3)
-    noise = _sample_element("noise", noise_model, seeds, times, n, 3)
+    cur, dist, ned, noise = _environment_tables(scenario, current, disturbance, noise_model,
+                                                seeds, times, n)
     X0, S0 = _initial_states(scenario, n)
     smode, SP = _speed_arrays(scenario, n)
     vessel = scenario.vessel
@@ -374,7 +413,8 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
         me = np.full((m, len(LOOP_METRICS)), np.nan)
         loop.run_serial(vp, cp, path.segments, bool(path.closed),
                         float(path.length), back, ahead, LP[idx], smode, SP[idx], X0[idx],
-                        S0[idx], cur[idx], dist[idx], noise[idx], float(scenario.dt), nsteps,
+                        S0[idx], cur[idx], dist[idx], noise[idx], ned[idx], float(scenario.dt),
+                        nsteps,
                         spg, log_every, bool(scenario.stop_at_end), col_idx, buf, bool(log),
                         options, me, st, stop=stop)
         status[idx] = st

@@ -655,6 +655,8 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     import usvlos
     sc = _canon(scenario, "scenario")
     del sc["seed"]                       # the seeds are listed below
+    if not sc["environment"]:            # no further elements: the description of before
+        del sc["environment"]
     vessel = scenario.vessel
     controller = (None if vessel.controller_design is None
                   else vessel.controller_vector(scenario.controller))

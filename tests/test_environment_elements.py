@@ -117,8 +117,12 @@ class WaveDrift(ul.environment.EnvironmentElement):
     varies_in_time = False
 
     def __post_init__(self):
-        if not np.isfinite(self.force) or self.force < 0:
-            raise ValueError(f"force={self.force!r} must be a finite force >= 0 N")
+        for name in ("force", "direction"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise ValueError(f"{name}={v!r} must be a finite number")
+        if self.force < 0:
+            raise ValueError(f"force={self.force!r} must be a force >= 0 N")
 
     def table(self, times, rng):
         return np.array([self.force * np.cos(self.direction),
@@ -230,3 +234,65 @@ def test_a_declaration_is_checked():
             return np.zeros(2)
     with pytest.raises(ValueError, match=r"gave shape \(2,\)"):
         _run(environment=[WrongWidth()])
+
+
+# ----------------------------------------------------------------------------------------
+# The contract check
+
+
+@dataclass(frozen=True, eq=False)
+class Swell(ul.environment.EnvironmentElement):
+    """The periodic force of the first test declared as an element, in NED: 40 N swinging
+    east and west every 6 s, in the Earth frame."""
+
+    frame = "ned"
+    varies_in_time = True
+
+    def table(self, times, rng):
+        return np.stack([_periodic(t) for t in times])
+
+
+@pytest.mark.parametrize("element", [
+    ul.Current(), ul.Current(0.3, 0.5, speed_std=0.05, direction_std=0.2, time_constant=5.0),
+    ul.Current.from_table([0.0, 5.0, 10.0], [0.0, 0.4, 0.2], [0.0, 1.0, 2.0]),
+    ul.Disturbance(), ul.Disturbance(std=(10.0, 10.0, 3.0), time_constant=2.0,
+                                     mean=(5.0, 0.0, -1.0)),
+    ul.SensorNoise(), ul.SensorNoise(position_std=0.3, heading_std=0.02, heading_bias=0.05),
+    WaveDrift(), WaveDrift(force=50.0, direction=-2.0), Swell(), PeriodicSway(),
+], ids=lambda e: type(e).__name__)
+def test_every_builtin_and_the_test_elements_pass_the_contract_check(element):
+    from usvlos.testing import check_environment
+
+    check_environment(type(element), element=element)
+
+
+def test_the_contract_check_reports_each_failure_in_one_line():
+    from usvlos.testing import EnvironmentCheckError, check_environment
+
+    @dataclass(frozen=True, eq=False)
+    class Sloppy(ul.environment.EnvironmentElement):
+        force: float = 10.0
+        frame = "ned"
+        varies_in_time = False
+
+        def table(self, times, rng):
+            return np.array([self.force, 0.0, 0.0])
+
+    with pytest.raises(EnvironmentCheckError) as e:
+        check_environment(Sloppy)
+    assert e.value.failures == [
+        "parameters: force=nan is accepted; a parameter must refuse what it cannot mean",
+        "parameters: force='1' is accepted; a parameter must refuse what it cannot mean"]
+
+    @dataclass(frozen=True, eq=False)
+    class Unseeded(WaveDrift):
+        varies_in_time = True
+
+        def table(self, times, rng):
+            return np.random.default_rng().normal(size=(times.size, 3))
+
+    with pytest.raises(EnvironmentCheckError, match="sampling twice gives two tables"):
+        check_environment(Unseeded)
+
+    with pytest.raises(EnvironmentCheckError, match="declares itself constant in time"):
+        check_environment(UndeclaredPeriodicSway)

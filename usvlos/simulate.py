@@ -19,6 +19,7 @@ with the result computed so far attached. Ctrl-C stops a call within a fraction 
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 import numbers
 import os
@@ -298,8 +299,11 @@ def _sample_element(name, element, seeds, times, n, width, stream=None):
     declares itself constant (``varies_in_time`` False) but whose table changes over the run
     is refused, so that a time-varying element is never sampled once at t = 0 by mistake.
     """
-    table = np.asarray(element.sample(seeds, times, n) if stream is None
-                       else element.sample(seeds, times, n, stream), dtype=float)
+    if stream is not None and "stream" in inspect.signature(element.sample).parameters:
+        table = element.sample(seeds, times, n, stream)
+    else:                            # its own stream (a built-in, or a sample(seeds, times, n))
+        table = element.sample(seeds, times, n)
+    table = np.asarray(table, dtype=float)
     k = times.size
     if table.ndim != 3 or table.shape[0] != n or table.shape[2] != width or (
             table.shape[1] not in (1, k)):

@@ -8,6 +8,14 @@ run's guidance updates in plain Python (:class:`usvlos.guidance.LawState`): the 
 heading, course, regulated error and states must equal the Python ones, and be finite.
 Every failure is reported in one line.
 
+:func:`check_environment` checks an environment element class
+(:class:`usvlos.environment.EnvironmentElement`) the same way: its declaration, the
+validation of its parameters, its table (shape, finite values, one realisation per seed, a
+constant element constant), and then runs it in the simulation loop and replays the run's
+dynamics in plain Python: two RK4 steps of the vessel's own ``state_derivative`` from each
+logged row, with the element's force (rotated from NED with each stage's heading) or current
+held as the loop holds them, must reach the next row.
+
 Examples
 --------
 >>> from usvlos.guidance import LOS
@@ -23,7 +31,7 @@ import numpy as np
 
 from usvlos.guidance.law import DeclarationError, LawState, check_declaration
 
-__all__ = ["check_law", "LawCheckError"]
+__all__ = ["check_law", "LawCheckError", "check_environment", "EnvironmentCheckError"]
 
 
 class LawCheckError(AssertionError):
@@ -32,6 +40,16 @@ class LawCheckError(AssertionError):
     def __init__(self, name, failures):
         self.failures = list(failures)
         super().__init__(f"check_law({name}): {len(self.failures)} failure(s)\n"
+                         + "\n".join(f"- {f}" for f in self.failures))
+
+
+class EnvironmentCheckError(AssertionError):
+    """An element failed :func:`check_environment`; ``failures`` lists one line per failed
+    check."""
+
+    def __init__(self, name, failures):
+        self.failures = list(failures)
+        super().__init__(f"check_environment({name}): {len(self.failures)} failure(s)\n"
                          + "\n".join(f"- {f}" for f in self.failures))
 
 
@@ -176,3 +194,206 @@ def check_law(law_cls, *, law=None, compile=True, vessel=None, path=None, durati
             failures += _replay_failures(law, vessel, path, duration, rtol)
     if failures:
         raise LawCheckError(name, failures)
+
+
+def _element_parameter_failures(cls, element):
+    """Each numeric parameter (a number or a tuple of numbers, not private) must refuse NaN
+    and a string with a ValueError naming it."""
+    out = []
+    for f in fields(cls):
+        if not f.init or f.name.startswith("_"):
+            continue
+        value = getattr(element, f.name)
+        if isinstance(value, (bool, np.bool_)):
+            continue
+        if isinstance(value, (int, float, np.floating, np.integer)):
+            bad = [("nan", math.nan), ("'1'", "1")]
+        elif (isinstance(value, tuple) and value
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            bad = [(f"({', '.join(['nan'] * len(value))})", (math.nan,) * len(value)),
+                   ("'1'", "1")]
+        else:
+            continue
+        for shown, v in bad:
+            try:
+                cls(**{f.name: v})
+            except ValueError as e:
+                if f.name not in str(e):
+                    out.append(f"parameters: {f.name}={shown} is refused, but the message "
+                               f"does not name {f.name}: {e}")
+            except Exception as e:                      # noqa: BLE001 (reported)
+                out.append(f"parameters: {f.name}={shown} raised {type(e).__name__} ({e}), "
+                           "not a ValueError naming the parameter")
+            else:
+                out.append(f"parameters: {f.name}={shown} is accepted; a parameter must "
+                           "refuse what it cannot mean")
+    return out
+
+
+def _table_failures(element, times):
+    """The element's table on a guidance grid: its shape, finite values, one realisation
+    per seed (and another for another seed is allowed), a constant one constant."""
+    from usvlos.environment import FIRST_ELEMENT_STREAM
+    from usvlos.simulate import _sample_element
+
+    seeds = np.array([0, 0, 1], dtype=np.int64)
+    try:
+        table = _sample_element("element", element, seeds, times, 3, element.width,
+                                stream=FIRST_ELEMENT_STREAM)
+    except Exception as e:                              # noqa: BLE001 (reported)
+        return [f"table: sampling raised {type(e).__name__}: {e}"]
+    out = []
+    if not np.all(np.isfinite(table)):
+        out.append("table: a value is not finite")
+    if not np.array_equal(table[0], table[1]):
+        out.append("table: two runs with the same seed have different tables (draw every "
+                   "random number from the generator rng)")
+    again = _sample_element("element", element, seeds, times, 3, element.width,
+                            stream=FIRST_ELEMENT_STREAM)
+    if not np.array_equal(table, again, equal_nan=True):
+        out.append("table: sampling twice gives two tables (draw every random number from "
+                   "the generator rng)")
+    return out
+
+
+def _environment_replay_failures(element, vessel, path, duration, rtol):
+    """Simulate with the element, then replay each logged guidance period in Python."""
+    import usvlos as ul
+    from usvlos.environment import FIRST_ELEMENT_STREAM
+    from usvlos.simulate import SimulationError, _sample_element
+
+    try:
+        res = ul.simulate(vessel, path, ul.guidance.LOS(), duration=duration, speed=1.5,
+                          initial=dict(y=6.0), seed=0, log_rate=10.0, guidance_rate=10.0,
+                          environment=(element,))
+    except SimulationError as e:
+        return [f"simulation: {e}"]
+    except ValueError as e:
+        return [f"simulation: {e}"]
+    sc = res.scenario
+    d = res.run(0)
+    cols = ["x", "y", "psi", "u", "v", "r", "n1", "n2"]
+    if not np.all(np.isfinite(d[cols].to_numpy())):
+        return ["outputs: the run's state is not finite"]
+    if element.acts_on == "noise" or getattr(vessel, "after_step", None) is not None:
+        return []                    # the measurements or a derived state: no force to replay
+    spg, dt = sc.steps_per_update, sc.dt
+    times = np.arange(sc.nsteps // spg + 2) * (spg * dt)
+    table = _sample_element("element", element, np.zeros(1, dtype=np.int64), times, 1,
+                            element.width, stream=FIRST_ELEMENT_STREAM)[0]
+    states = d[cols].to_numpy()
+    cmds = d[["n1_cmd", "n2_cmd"]].to_numpy()
+    k = table.shape[0]
+    for g in range(len(d) - 1):
+        s = states[g].copy()
+        for kg in range(spg):
+            row = table[min(g, k - 1)]
+            current, force = (0.0, 0.0), (0.0, 0.0, 0.0)
+            if element.acts_on == "current":
+                if k > 1 and g + 1 < k:
+                    w = kg / spg
+                    row = (1.0 - w) * table[g] + w * table[g + 1]
+                current = (row[0], row[1])
+
+            def f(x, row=row, current=current, force=force, cmd=cmds[g]):
+                if element.acts_on == "force":
+                    if element.frame == "ned":
+                        c, sn = math.cos(x[2]), math.sin(x[2])
+                        force = (c * row[0] + sn * row[1], c * row[1] - sn * row[0], row[2])
+                    else:
+                        force = tuple(row)
+                return vessel.state_derivative(x, cmd, current, force)
+            k1 = f(s)
+            k2 = f(s + 0.5 * dt * k1)
+            k3 = f(s + 0.5 * dt * k2)
+            k4 = f(s + dt * k3)
+            s = s + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        err = np.abs(s - states[g + 1])
+        if not np.all(err <= rtol * (1.0 + np.abs(states[g + 1]))):
+            j = int(np.argmax(err))
+            return [f"replay: {cols[j]} is {states[g + 1, j]!r} in the compiled loop and "
+                    f"{s[j]!r} in Python at t = {d['t'].iloc[g + 1]:.2f} s (the element's "
+                    "table, frame or varies_in_time is not what the loop applied)"]
+    return []
+
+
+def check_environment(element_cls, *, element=None, compile=True, vessel=None, path=None,
+                      duration=10.0, rtol=1e-9):
+    """Check an environment element class against the contract of a declaration.
+
+    Parameters
+    ----------
+    element_cls : type
+        The element class (a :class:`usvlos.environment.EnvironmentElement` subclass).
+    element : EnvironmentElement, optional
+        The instance to check (default: ``element_cls()``).
+    compile : bool
+        Also run it in the simulation loop and replay the run's dynamics in Python.
+    vessel, path : optional
+        The boat and the path of the replay (default: the Otter on a straight line, starting
+        6 m off it).
+    duration : float
+        Length of the replay, s.
+    rtol : float
+        Relative tolerance of the compiled and Python states.
+
+    Raises
+    ------
+    EnvironmentCheckError
+        Listing every failed check, one line each.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> from usvlos.environment import EnvironmentElement
+    >>> @dataclass(frozen=True, eq=False)
+    ... class Push(EnvironmentElement):
+    ...     force: float = 10.0
+    ...     varies_in_time = False
+    ...     def table(self, times, rng):
+    ...         return np.array([self.force, 0.0, 0.0])
+    >>> check_environment(Push, compile=False)
+    Traceback (most recent call last):
+    ...
+    usvlos.testing.EnvironmentCheckError: check_environment(Push): 2 failure(s)
+    - parameters: force=nan is accepted; a parameter must refuse what it cannot mean
+    - parameters: force='1' is accepted; a parameter must refuse what it cannot mean
+    """
+    import dataclasses
+
+    from usvlos.environment import EnvironmentElement
+
+    name = getattr(element_cls, "__name__", repr(element_cls))
+    if not (isinstance(element_cls, type) and issubclass(element_cls, EnvironmentElement)):
+        raise EnvironmentCheckError(name, [
+            f"declaration: {name} is not a subclass of usvlos.environment.EnvironmentElement"])
+    failures = []
+    params = getattr(element_cls, "__dataclass_params__", None)
+    if not dataclasses.is_dataclass(element_cls) or not params.frozen or params.eq:
+        failures.append(f"declaration: {name} must be a frozen dataclass with eq=False "
+                        "(@dataclass(frozen=True, eq=False))")
+        raise EnvironmentCheckError(name, failures)
+    if element is None:
+        try:
+            element = element_cls()
+        except Exception as e:                          # noqa: BLE001 (reported)
+            raise EnvironmentCheckError(name, [
+                f"defaults: {name}() raised {type(e).__name__}: {e}"]) from None
+    try:
+        varies = element.varies_in_time
+    except Exception as e:                              # noqa: BLE001 (reported)
+        varies = None
+        failures.append(f"declaration: varies_in_time raised {type(e).__name__}: {e}")
+    if varies is not None and not isinstance(varies, (bool, np.bool_)):
+        failures.append(f"declaration: varies_in_time is {varies!r}; it must be True or False")
+    failures += _element_parameter_failures(element_cls, element)
+    if not failures:
+        failures += _table_failures(element, np.arange(50) * 0.1)
+    if compile and not failures:
+        import usvlos as ul
+
+        vessel = ul.vessels.Otter() if vessel is None else vessel
+        path = ul.paths.Line((0.0, 0.0), (300.0, 0.0)) if path is None else path
+        failures += _environment_replay_failures(element, vessel, path, duration, rtol)
+    if failures:
+        raise EnvironmentCheckError(name, failures)

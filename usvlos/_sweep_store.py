@@ -74,6 +74,8 @@ def _describe(scenario, key, cls, fixed, names, values, seeds, t_start, eps):
     for name in ("follow", "observer"):  # the waypoint mode's fields count only when used
         if sc.get(name) is None:         # (the stores made before them keep their prints)
             sc.pop(name, None)
+    if not sc["environment"]:            # no further elements: the description of before
+        del sc["environment"]
     vessel = scenario.vessel
     controller = (None if vessel.controller_design is None
                   else vessel.controller_vector(scenario.controller))

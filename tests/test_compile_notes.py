@@ -116,3 +116,47 @@ def test_a_cached_loop_is_not_announced():
     eng = _engine.engine(ul.guidance.LOS, ul.vessels.Kinematic)
     assert _engine._loop_is_cached(eng.loop)
     assert not eng._announce
+
+
+def test_cache_warm_compiles_only_what_the_cache_lacks(monkeypatch):
+    @dataclass(frozen=True, eq=False)
+    class WarmLOS(GuidanceLaw):
+        delta: float = param(6.0, low=0.0, low_open=True)
+
+        @staticmethod
+        def heading(p, x, g):
+            return g.gamma_p - 0.7 * (g.y_e / p.delta)
+
+    kin = ul.vessels.Kinematic()
+    pair = [("WarmLOS", "Kinematic")]
+    before = _engine.is_cached(WarmLOS, ul.vessels.Kinematic)    # an earlier session's cache
+    assert _cache_admin.warm([WarmLOS], [kin]) == ([] if before else pair)
+    assert _engine.is_cached(WarmLOS, ul.vessels.Kinematic)
+    assert _cache_admin.warm([WarmLOS], [kin]) == []              # warm: nothing runs
+    _uncached(monkeypatch, WarmLOS)       # as a law in a notebook: nothing of it on disk
+    assert not _engine.is_cached(WarmLOS, ul.vessels.Kinematic)
+    assert _cache_admin.warm([WarmLOS], [kin]) == pair
+
+
+def test_cache_warm_on_the_command_line_says_what_it_compiled(monkeypatch, capsys):
+    @dataclass(frozen=True, eq=False)
+    class CliLOS(GuidanceLaw):
+        delta: float = param(7.0, low=0.0, low_open=True)
+
+        @staticmethod
+        def heading(p, x, g):
+            return g.gamma_p - 0.6 * (g.y_e / p.delta)
+
+    import usvlos.guidance.laws as laws
+    monkeypatch.setattr(laws, "BUILTIN_LAWS", (CliLOS,))
+    monkeypatch.setattr(_cache_admin, "_builtin_vessels", lambda: (ul.vessels.Kinematic(),))
+    assert cli.main(["cache", "warm"]) == 0
+    assert cli.main(["cache", "warm"]) == 0          # the second time everything is cached
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == "the built-in laws and vessel loops are compiled and cached"
+    assert out[0] in ("compiled 1 law-vessel pair", out[-1])
+    _uncached(monkeypatch, CliLOS)
+    assert cli.main(["cache", "warm"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "compiled 1 law-vessel pair\n"
+    assert "usvlos: compiling the guidance law test_cache_warm_on_the_command_line" in captured.err

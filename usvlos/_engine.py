@@ -48,7 +48,7 @@ from usvlos.guidance.law import (
 )
 
 __all__ = ["COLUMNS", "STATUS", "LOOP_METRICS", "BLOCK", "HELD", "CARRIED", "log_columns",
-           "engine", "law_step", "vessel_loop", "resolve", "LawCompileError", "Engine"]
+           "engine", "law_step", "vessel_loop", "is_cached", "resolve", "LawCompileError", "Engine"]
 
 
 def log_columns(law_cls):
@@ -188,13 +188,10 @@ def fingerprint(law_cls):
 _STEPS = {}
 
 
-def law_step(law_cls):
-    """The compiled step of a law class (generated, compiled and loaded once): a
-    ``numba.cfunc`` (its ``.address`` is what the loop calls)."""
-    fp = fingerprint(law_cls)
-    step = _STEPS.get((law_cls, fp))
-    if step is not None:
-        return step
+def _step_module(law_cls, fp):
+    """``(name, source, cache)`` of a law's generated step module: named after a hash of its
+    source, of the kernel modules, of the law's fingerprint ``fp`` and of its module's file;
+    ``cache``: whether it has a module file (then it is cached on disk)."""
     f = _module_file(law_cls)
     cache = f is not None
     src = _law_source(law_cls, cache)
@@ -203,7 +200,29 @@ def law_step(law_cls):
     h.update(fp.encode())
     if f is not None:
         h.update(f.read_bytes())
-    name = f"usvlos_law_{law_cls.__name__.lower()}_{h.hexdigest()[:20]}"
+    return f"usvlos_law_{law_cls.__name__.lower()}_{h.hexdigest()[:20]}", src, cache
+
+
+def is_cached(law_cls, vessel_cls):
+    """Whether numba's on-disk cache holds the compiled step of ``law_cls`` and the loop of
+    ``vessel_cls`` (told from the files alone: nothing is compiled or loaded)."""
+    name, _, cache = _step_module(law_cls, fingerprint(law_cls))
+    folder = _jit_cache.generated_folder()
+    if not cache or folder is None or not (folder / f"{name}.py").is_file():
+        return False
+    if not any(_jit_cache.cache_folder().rglob(f"{name}.*.nbi")):
+        return False
+    return _loop_is_cached(vessel_loop(vessel_cls))
+
+
+def law_step(law_cls):
+    """The compiled step of a law class (generated, compiled and loaded once): a
+    ``numba.cfunc`` (its ``.address`` is what the loop calls)."""
+    fp = fingerprint(law_cls)
+    step = _STEPS.get((law_cls, fp))
+    if step is not None:
+        return step
+    name, src, cache = _step_module(law_cls, fp)
     if not cache or not (_jit_cache.generated_folder() / f"{name}.py").is_file():
         _cache_admin.announce(f"the guidance law {law_cls.__qualname__}", "law")
     if numba.config.DISABLE_JIT:          # plain Python, to debug a law: no cfunc, no address

@@ -16,6 +16,7 @@ Examples (shell)::
     usvlos figures --out figures/
     usvlos cache info
     usvlos cache clear
+    usvlos cache warm          # compile the built-in laws and vessel loops ahead of use
 
 The first run of a law or vessel compiles it (once; it is then cached on disk): the command
 says so on stderr, unless ``--quiet``.
@@ -683,14 +684,20 @@ def _parser():
     s.set_defaults(func=_cmd_figures)
 
     s = add("cache", help="show or remove the compile cache's folders")
-    s.add_argument("action", choices=("info", "clear"),
-                   help="info: the folders and their sizes; clear: remove them all")
+    s.add_argument("action", choices=("info", "clear", "warm"),
+                   help="info: the folders and their sizes; clear: remove them all; warm: "
+                   "compile the built-in laws and vessel loops not cached yet")
     s.set_defaults(func=_cmd_cache)
     return p
 
 
 def _cmd_cache(args):
     from usvlos import _cache_admin
+    if args.action == "warm":
+        ran = _cache_admin.warm()
+        print(f"compiled {len(ran)} law-vessel pair{'s' * (len(ran) != 1)}" if ran
+              else "the built-in laws and vessel loops are compiled and cached")
+        return 0
     if args.action == "clear":
         gone = _cache_admin.clear()
         for p in gone:
@@ -754,7 +761,8 @@ def main(argv=None):
     from usvlos.simulate import SimulationError
     notes = logging.getLogger("usvlos.engine")
     handler, level = None, notes.level
-    if not getattr(args, "quiet", False) and args.func is not _cmd_cache:
+    if not getattr(args, "quiet", False) and (args.func is not _cmd_cache
+                                              or args.action == "warm"):
         handler = _StderrNotes(logging.INFO)
         notes.addHandler(handler)
         notes.setLevel(logging.INFO)

@@ -16,7 +16,11 @@ Targets (issue 20): first run <= 20 s, each further law <= 5 s, own-law script <
 law declared in a script or notebook recompiled in a new process <= 3 s, warm run <= 2 s,
 import <= 0.5 s of CPU. The machine is shared: the CPU times are printed with the wall times.
 
-Run: ``python benchmarks/bench_first_run.py``.
+Run: ``python benchmarks/bench_first_run.py``. With ``--warm``, only the warm figures, in the
+cache in use (``usvlos cache warm`` first), best of ``--repeat`` (default 3) fresh processes:
+``import usvlos`` (CPU), ``usvlos --help`` and ``usvlos simulate uturn --out run.csv --plot
+run.png`` (wall and CPU), and which of scipy's heavy subpackages, pandas and matplotlib that
+run imported.
 """
 
 from __future__ import annotations
@@ -90,9 +94,44 @@ def _import_cpu(env, repeat=5):
     return best["usvlos"] - best["bare"]
 
 
+_LOADED = ("import sys; from usvlos.cli import main; main(sys.argv[1:]); "
+           "heavy = ('scipy.signal', 'scipy.stats', 'scipy.optimize', 'scipy.integrate', "
+           "'control', 'pandas', 'matplotlib.pyplot'); "
+           "print('loaded:', ' '.join(m for m in heavy if m in sys.modules) or 'none')")
+
+
+def warm_figures(repeat=3):
+    """The warm start in the cache in use: best wall and CPU time of ``repeat`` processes."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    work = tempfile.mkdtemp(prefix="usvlos-bench-warm-")
+    files = ["--out", "run.csv", "--plot", "run.png"]
+    try:
+        _run([sys.executable, "-c", _CLI, "cache", "warm"], env, work)
+        runs = [_run([sys.executable, "-c", _CLI, "simulate", "uturn"] + files, env, work)
+                for _ in range(repeat)]
+        print(f"warm 'usvlos simulate uturn --out --plot': {min(r[0] for r in runs):.2f} s wall, "
+              f"{min(r[1] for r in runs):.2f} s CPU, best of {repeat} "
+              f"(target {TARGETS['warm']} s wall)")
+        helps = [_run([sys.executable, "-c", _CLI, "--help"], env, work) for _ in range(repeat)]
+        print(f"'usvlos --help': {min(r[0] for r in helps):.2f} s wall, "
+              f"{min(r[1] for r in helps):.2f} s CPU")
+        out = _run([sys.executable, "-c", _LOADED, "simulate", "uturn"] + files, env, work)[3]
+        print(f"  the warm simulate {out.splitlines()[-1]}")
+        print(f"import usvlos: {_import_cpu(env, repeat=max(repeat, 5)):.2f} s CPU above a bare "
+              f"interpreter (target {TARGETS['import_cpu']} s)")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.parse_args(argv)
+    ap.add_argument("--warm", action="store_true",
+                    help="only the warm figures, in the cache in use")
+    ap.add_argument("--repeat", type=int, default=3, help="processes per warm figure")
+    args = ap.parse_args(argv)
+    if args.warm:
+        warm_figures(args.repeat)
+        return 0
     cache = tempfile.mkdtemp(prefix="usvlos-bench-first-")
     work = tempfile.mkdtemp(prefix="usvlos-bench-first-out-")
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")

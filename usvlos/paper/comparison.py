@@ -54,7 +54,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import qmc
 
 from usvlos import paths as _paths
 from usvlos import plotting as _plotting
@@ -338,6 +337,7 @@ def tune(scenario, space, budget=256, seed=0, objective=None, rounds=2, shrink=0
     budget = int(budget)
     per = [budget // rounds] * rounds
     per[-1] += budget - sum(per)
+    from scipy.stats import qmc  # here: scipy.stats costs 1-2 s of CPU to import
     rng = np.random.default_rng(seed)
     lo, hi = np.zeros(space.dim), np.ones(space.dim)
     units, Js, rnd = [], [], []

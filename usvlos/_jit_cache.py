@@ -27,10 +27,34 @@ import os
 import pickle
 import shutil
 import stat
+import sys
 import tempfile
 from pathlib import Path
 
-import numba
+
+def _import_numba():
+    """numba, imported without looking for the ``coverage`` package unless it can be used.
+
+    numba imports ``coverage`` when it is installed (about a fifth of numba's own import
+    time, 0.15-0.25 s of CPU here) for a hook that reports compiled lines to a running
+    coverage measurement, and that hook works only with ``NUMBA_JIT_COVERAGE=1``. So unless
+    that variable is set, or coverage is already imported (a ``coverage run``), or numba is,
+    numba is imported with ``coverage`` hidden; the package stays importable afterwards.
+    """
+    if ("numba" in sys.modules or "coverage" in sys.modules
+            or os.environ.get("NUMBA_JIT_COVERAGE", "0") not in ("", "0")):
+        import numba
+        return numba
+    sys.modules["coverage"] = None            # ``import coverage`` raises ImportError
+    try:
+        import numba
+    finally:
+        if "coverage" in sys.modules and sys.modules["coverage"] is None:
+            del sys.modules["coverage"]
+    return numba
+
+
+numba = _import_numba()
 
 _HERE = Path(__file__).resolve().parent
 KERNEL_MODULES = ("vessels.py", "control.py", "paths.py", "maneuvers.py", "_engine.py", "_loop.py",

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import pytest
 
 import usvlos as ul
-from usvlos import _cache_admin, _engine, _jit_cache, cli
+from usvlos import _cache_admin, _engine, _jit_cache, _warm, cli
 from usvlos.guidance import GuidanceLaw, param
 
 
@@ -130,12 +130,12 @@ def test_cache_warm_compiles_only_what_the_cache_lacks(monkeypatch):
     kin = ul.vessels.Kinematic()
     pair = [("WarmLOS", "Kinematic")]
     before = _engine.is_cached(WarmLOS, ul.vessels.Kinematic)    # an earlier session's cache
-    assert _cache_admin.warm([WarmLOS], [kin]) == ([] if before else pair)
+    assert _warm.warm([WarmLOS], [kin]) == ([] if before else pair)
     assert _engine.is_cached(WarmLOS, ul.vessels.Kinematic)
-    assert _cache_admin.warm([WarmLOS], [kin]) == []              # warm: nothing runs
+    assert _warm.warm([WarmLOS], [kin]) == []              # warm: nothing runs
     _uncached(monkeypatch, WarmLOS)       # as a law in a notebook: nothing of it on disk
     assert not _engine.is_cached(WarmLOS, ul.vessels.Kinematic)
-    assert _cache_admin.warm([WarmLOS], [kin]) == pair
+    assert _warm.warm([WarmLOS], [kin]) == pair
 
 
 def test_cache_warm_on_the_command_line_says_what_it_compiled(monkeypatch, capsys):
@@ -149,7 +149,7 @@ def test_cache_warm_on_the_command_line_says_what_it_compiled(monkeypatch, capsy
 
     import usvlos.guidance.laws as laws
     monkeypatch.setattr(laws, "BUILTIN_LAWS", (CliLOS,))
-    monkeypatch.setattr(_cache_admin, "_builtin_vessels", lambda: (ul.vessels.Kinematic(),))
+    monkeypatch.setattr(_warm, "_builtin_vessels", lambda: (ul.vessels.Kinematic(),))
     assert cli.main(["cache", "warm"]) == 0
     assert cli.main(["cache", "warm"]) == 0          # the second time everything is cached
     out = capsys.readouterr().out.splitlines()

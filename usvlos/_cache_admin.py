@@ -5,9 +5,8 @@ The cache lives in a folder named after a hash of the kernel modules
 new one. The folders of earlier hashes (its siblings named ``numba-*``) are stale: nothing
 reads them again. :func:`prune` removes them once they have not been written for a while (a
 process of the earlier version may still be running); a folder the user chose with
-``NUMBA_CACHE_DIR`` is the user's and is never touched. :func:`warm` compiles the built-in
-laws and the loops of the built-in vessel classes ahead of use (``usvlos cache warm``, which
-``make`` runs after installing the environment); it compiles nothing when they are cached.
+``NUMBA_CACHE_DIR`` is the user's and is never touched. (:func:`usvlos._warm.warm` fills
+the cache ahead of use.)
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from pathlib import Path
 
 from usvlos import _jit_cache
 
-__all__ = ["folders", "prune", "clear", "size", "announce", "warm", "LOG", "SECONDS"]
+__all__ = ["folders", "prune", "clear", "size", "announce", "LOG", "SECONDS"]
 
 #: the logger that says what is being compiled (the ``usvlos`` command prints it on stderr;
 #: in Python it is silent unless logging is configured)
@@ -103,49 +102,3 @@ def clear():
             gone.append(p)
     return gone
 
-
-def _builtin_vessels():
-    from usvlos import vessels
-    return (vessels.Otter(), vessels.Kinematic())
-
-
-def warm(laws=None, vessels=None):
-    """Compile, once, each law's step and each vessel class's loop that the on-disk cache does
-    not hold yet, by a 2 s run of each (law, vessel) pair not cached.
-
-    Parameters
-    ----------
-    laws : sequence of GuidanceLaw classes, optional
-        Default: the built-in laws (:data:`usvlos.guidance.laws.BUILTIN_LAWS`), each with its
-        default parameters.
-    vessels : sequence of VesselModel instances, optional
-        Default: an Otter and a Kinematic vessel (the loops of both vessel classes).
-
-    Returns
-    -------
-    list of tuple
-        The ``(law class name, vessel class name)`` pairs that were run; empty when everything
-        was cached (then nothing is compiled or loaded).
-
-    Examples
-    --------
-    >>> from usvlos import _cache_admin, vessels
-    >>> from usvlos.guidance import LOS
-    >>> _ = _cache_admin.warm([LOS], [vessels.Kinematic()])   # compiles what is not cached
-    >>> _cache_admin.warm([LOS], [vessels.Kinematic()])       # cached now: nothing to do
-    []
-    """
-    from usvlos import _engine, paths
-    from usvlos.guidance.laws import BUILTIN_LAWS
-    from usvlos.simulate import simulate
-    laws = BUILTIN_LAWS if laws is None else tuple(laws)
-    vessels = _builtin_vessels() if vessels is None else tuple(vessels)
-    line = paths.Line((0.0, 0.0), (100.0, 0.0))
-    ran = []
-    for vessel in vessels:
-        for law in laws:
-            if _engine.is_cached(law, type(vessel)):
-                continue
-            simulate(vessel, line, law(), duration=2.0, initial=dict(y=1.0))
-            ran.append((law.__name__, type(vessel).__name__))
-    return ran

@@ -694,7 +694,8 @@ def _parser():
 def _cmd_cache(args):
     from usvlos import _cache_admin
     if args.action == "warm":
-        ran = _cache_admin.warm()
+        from usvlos import _warm
+        ran = _warm.warm()
         print(f"compiled {len(ran)} law-vessel pair{'s' * (len(ran) != 1)}" if ran
               else "the built-in laws and vessel loops are compiled and cached")
         return 0

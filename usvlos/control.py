@@ -181,7 +181,7 @@ def steady_turn_moment(vessel, speed, r):
     >>> print(f"{steady_turn_moment(Otter(), 1.848, 0.2718):.1f} N m")  # (100, 60) rad/s turn
     28.0 N m
     """
-    from scipy.optimize import brentq
+    from usvlos._roots import brentq
 
     p = vessel.params()
     M = vessel.M

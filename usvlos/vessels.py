@@ -274,7 +274,7 @@ class Vessel3DOF(VesselModel):
         >>> print(f"{Otter().max_yaw_rate:.3f} rad/s")
         0.357 rad/s
         """
-        from scipy.optimize import brentq
+        from usvlos._roots import brentq
 
         p = self.params()
         f_min, f_max = self.thrust_limits

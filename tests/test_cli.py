@@ -86,6 +86,7 @@ def test_compare_writes_table_and_figures(tmp_path):
     assert (tmp_path / "compare.pdf").exists() and (tmp_path / "compare.png").exists()
 
 
+@pytest.mark.slow
 def test_bad_input_is_one_line_and_exit_code_2():
     for argv in (["simulate", "nope"], ["simulate", "uturn", "--law", "pid"],
                  ["simulate", "uturn", "--set", "delta=-1"],
@@ -97,6 +98,7 @@ def test_bad_input_is_one_line_and_exit_code_2():
         assert "Traceback" not in p.stderr
 
 
+@pytest.mark.slow
 def test_help_everywhere():
     for sub in ("", "simulate", "compare", "sweep", "animate", "figures", "scenarios"):
         p = subprocess.run([sys.executable, "-m", "usvlos.cli", *([sub] if sub else []),
@@ -236,6 +238,7 @@ def test_every_default_is_shown_in_help():
         p._subparsers._group_actions[0].choices["simulate"].format_help().split())
 
 
+@pytest.mark.slow
 def test_an_error_names_its_subject_once():
     p = subprocess.run([sys.executable, "-m", "usvlos.cli", "simulate", "uturn", "--set", "k=-1"],
                        capture_output=True, text=True)

@@ -132,6 +132,7 @@ def test_bad_input_exit_2_one_line_no_work(argv, match, paths, capsys, monkeypat
         assert match in err, err
 
 
+@pytest.mark.slow
 def test_a_few_in_a_real_process():
     # no traceback reaches the terminal, argparse errors included
     for argv in (["simulate", "uturn", "--set", "delta_deg=5"], ["sweep", "uturn", "--seeds", "-1,2",

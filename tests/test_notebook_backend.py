@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import nbformat
+import pytest
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,6 +58,7 @@ def _nbval(folder, f):
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_a_checked_figure_cell_passes_with_mplbackend_agg(tmp_path):
     with_conftest, without = tmp_path / "with", tmp_path / "without"
     with_conftest.mkdir()

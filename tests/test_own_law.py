@@ -194,6 +194,7 @@ def test_law_inputs_record_is_documented():
         assert f"{name} :" in doc or f", {name} :" in doc or f"{name}, " in doc
 
 
+@pytest.mark.slow
 def test_on_disk_cache_serves_a_law_declared_in_a_module(tmp_path):
     """A law in an importable module is compiled once; a new process loads the loop from
     numba's cache (no compilation: cache hits, and it starts in well under the compile time)."""

@@ -107,6 +107,7 @@ def test_table_equals_a_direct_batch_simulation(reference):
     same(reference, direct)
 
 
+@pytest.mark.slow
 def test_same_table_whatever_the_chunk_size_and_executor(reference, tmp_path):
     for size in (1, 5, 36, 100):
         t = run(chunk_size=size)
@@ -392,6 +393,7 @@ def test_a_failing_run_stops_the_sweep_with_its_parameters(monkeypatch):
     assert str(pickle.loads(pickle.dumps(err))) == "message"   # travels back from workers
 
 
+@pytest.mark.slow
 def test_dask_distributed_executor_gives_the_same_table(reference, tmp_path):
     distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed "
                                                             "(pip install usvlos[dask])")
@@ -496,6 +498,7 @@ def test_a_damaged_manifest_is_cut_at_its_last_whole_record(reference, tmp_path,
     assert store.read_bytes() == data
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_sweep_on_threads_and_it_resumes(reference, tmp_path):
     """A real SIGINT (Ctrl-C) to a sweep whose chunks run on two threads: it stops with
     KeyboardInterrupt soon, the store holds whole chunks in chunk order, and the resumed
@@ -531,6 +534,7 @@ def test_ctrl_c_stops_a_sweep_on_threads_and_it_resumes(reference, tmp_path):
     same(run(store=store), reference)
 
 
+@pytest.mark.slow
 def test_sigkill_at_any_moment_leaves_a_store_that_resumes(reference, tmp_path):
     """A real ``kill -9`` of a sweep writing its store, at three moments; each time the
     resumed sweep equals the reference and the manifest names every chunk once."""

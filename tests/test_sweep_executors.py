@@ -41,6 +41,7 @@ class Silent(cf.Executor):
         return cf.Future()
 
 
+@pytest.mark.slow
 def test_a_dead_worker_stops_the_sweep_with_a_message_and_the_store_resumes(tmp_path):
     store = tmp_path / "s.csv"
     ex = DyingWorker()

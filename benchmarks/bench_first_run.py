@@ -17,7 +17,8 @@ law declared in a script or notebook recompiled in a new process <= 3 s, warm ru
 import <= 0.5 s of CPU. The machine is shared: the CPU times are printed with the wall times.
 
 Run: ``python benchmarks/bench_first_run.py``. With ``--warm``, only the warm figures, in the
-cache in use (``usvlos cache warm`` first), best of ``--repeat`` (default 3) fresh processes:
+cache in use (after one untimed run that compiles what it lacks), best of ``--repeat``
+(default 3) fresh processes:
 ``import usvlos`` (CPU), ``usvlos --help`` and ``usvlos simulate uturn --out run.csv --plot
 run.png`` (wall and CPU), and which of scipy's heavy subpackages, pandas and matplotlib that
 run imported.
@@ -106,7 +107,7 @@ def warm_figures(repeat=3):
     work = tempfile.mkdtemp(prefix="usvlos-bench-warm-")
     files = ["--out", "run.csv", "--plot", "run.png"]
     try:
-        _run([sys.executable, "-c", _CLI, "cache", "warm"], env, work)
+        _run([sys.executable, "-c", _CLI, "simulate", "uturn"] + files, env, work)  # compiles
         runs = [_run([sys.executable, "-c", _CLI, "simulate", "uturn"] + files, env, work)
                 for _ in range(repeat)]
         print(f"warm 'usvlos simulate uturn --out --plot': {min(r[0] for r in runs):.2f} s wall, "

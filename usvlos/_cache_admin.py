@@ -5,7 +5,8 @@ The cache lives in a folder named after a hash of the kernel modules
 new one. The folders of earlier hashes (its siblings named ``numba-*``) are stale: nothing
 reads them again. :func:`prune` removes them once they have not been written for a while (a
 process of the earlier version may still be running); a folder the user chose with
-``NUMBA_CACHE_DIR`` is the user's and is never touched.
+``NUMBA_CACHE_DIR`` is the user's and is never touched. (:func:`usvlos._warm.warm` fills
+the cache ahead of use.)
 """
 
 from __future__ import annotations
@@ -100,3 +101,4 @@ def clear():
             shutil.rmtree(p, ignore_errors=True)
             gone.append(p)
     return gone
+

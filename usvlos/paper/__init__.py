@@ -6,4 +6,4 @@ simulate, sweep, metrics, plotting); the library never imports it.
 """
 
 __all__ = ["adaptation", "ardupilot", "claims", "comparison", "families", "figures", "stats", "sweep_figures",
-           "tuning"]
+           "tuning", "waypoint_nav"]

@@ -870,3 +870,58 @@ def test_large_mission_warns_with_the_flat_frame_error(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")                    # a lake-sized mission: no warning
         load(missions.EXAMPLE_DIR / "lake.waypoints")
+
+
+def test_mission_follow_gives_one_radius_per_point_of_the_path(tmp_path):
+    from usvlos.waypoints import WaypointRadii
+
+    f = wpl(tmp_path,
+            wp_row(1, 31.118, 120.968, p=(0, 3.5, 0, 0)),
+            wp_row(2, 0, 0, cmd=178, frame=2, p=(1, 2.5, -1, 0)),
+            wp_row(3, 31.119, 120.968),
+            wp_row(4, 31.119, 120.969, p=(0, 1.2, 0, 0)),
+            wp_row(5, 31.118, 120.969))
+    m = load(f)
+    rule = m.follow(2.0)
+    assert isinstance(rule, WaypointRadii) and rule.finish_line
+    assert rule.radii == (3.5, 2.0, 1.2, 2.0)                  # items 1, 3, 4, 5; 0 -> default
+    assert len(rule.radii) == m.path().points.shape[0] == m.points.shape[0]
+    rule.check_path(m.path())
+    # each radius is the one of the item on the point's line of the file
+    by_line = {int(ln): r for ln, r in zip(m.lines, rule.radii)}
+    assert by_line == {3: 3.5, 5: 2.0, 6: 1.2, 7: 2.0}
+    assert not m.follow(5.0, finish_line=False).finish_line
+    assert m.follow(5.0).radii == (3.5, 5.0, 1.2, 5.0)
+    with pytest.raises(ValueError, match=r"default=0.0 must be a finite number > 0"):
+        m.follow(0.0)
+
+
+def test_mission_follow_refuses_fillets_and_holds(tmp_path):
+    f = wpl(tmp_path, *ROWS)
+    with pytest.raises(ValueError, match=r"fillets \(turn_radius=5.0\).*turn_radius=None"):
+        load(f, turn_radius=5.0).follow(2.0)
+    held = wpl(tmp_path, ROWS[0], wp_row(2, 31.119, 120.968, p=(4, 0, 0, 0)), ROWS[2])
+    with pytest.raises(ValueError, match=r"line 4: the mission holds 4 s at waypoint 1; the "
+                                         r"waypoint mode does not stop"):
+        load(held).follow(2.0)
+
+
+def test_mission_follow_switches_at_each_items_radius(tmp_path):
+    import usvlos as ul
+
+    def run(radius):
+        m = load(wpl(tmp_path, wp_row(1, 31.118, 120.968),
+                     wp_row(2, 31.119, 120.968, p=(0, radius, 0, 0)), wp_row(3, 31.119, 120.969)))
+        res = ul.simulate(ul.vessels.Otter(), m.path(), ul.guidance.VFALOS(), duration=80.0,
+                          speed=1.5, initial=dict(u=1.5), follow=m.follow(2.0))
+        d = res.run(0)
+        t = res.leg_switches.t.iloc[0]
+        row = d[d.t == t].iloc[0]
+        return float(np.hypot(row.x - m.points[1, 0], row.y - m.points[1, 1]))
+
+    # the switch happens when the vessel comes within the item's radius of waypoint 1
+    # (within the distance of one 0.1 s guidance period at 1.5 m/s, 0.15 m, and the logged
+    # position's offset from the measured one); 0 in the file: the 2 m default
+    for radius, expect in ((12.0, 12.0), (0.0, 2.0)):
+        dist = run(radius)
+        assert expect - 0.2 < dist <= expect + 1e-9, (radius, dist)

@@ -684,6 +684,47 @@ class Mission:
         d = _finite_positive("default", default)
         return np.where(np.isnan(self.acceptance_radii), d, self.acceptance_radii)
 
+    def follow(self, default, finish_line=True):
+        """The waypoint mode's rule for this mission: a
+        :class:`usvlos.waypoints.WaypointRadii` with one radius per point of :meth:`path`
+        (:meth:`radii`: the item's own, ``default`` where it leaves it to the vehicle).
+
+        The rule follows the straight legs between the points: refused (ValueError) when the
+        mission's path has fillets (``turn_radius``), and when the mission holds at a point
+        (the waypoint mode does not stop), naming the point and its line.
+
+        Parameters
+        ----------
+        default : float
+            The vehicle's acceptance radius, m (ArduPilot's ``WP_RADIUS``, 2 m unless set).
+        finish_line : bool
+            Also accept a waypoint once past its finish line (ArduPilot does).
+
+        Examples
+        --------
+        >>> m = Mission(points=[(0.0, 0.0), (100.0, 0.0), (100.0, 50.0)],
+        ...             latlon=[(31.12, 120.971), (31.1209, 120.971), (31.1209, 120.9715)],
+        ...             origin=(31.12, 120.971), source="by hand", lines=[1, 2, 3],
+        ...             acceptance_radii=[np.nan, 5.0, np.nan])
+        >>> m.follow(2.0).radii
+        (2.0, 5.0, 2.0)
+        """
+        from usvlos.waypoints import WaypointRadii
+
+        radii = self.radii(default)
+        if self.turn_radius is not None:
+            raise ValueError(f"{self.source!r}: the mission's path has fillets (turn_radius="
+                             f"{self.turn_radius!r}); the waypoint mode follows the straight legs: "
+                             "load it with turn_radius=None")
+        if self.holds:
+            k, t = self.holds[0]
+            raise ValueError(f"{self.source!r} line {int(self.lines[k])}: the mission holds "
+                             f"{t:g} s at waypoint {k}; the waypoint mode does not stop at a "
+                             "waypoint (follow it without the holds, or split the mission there)")
+        rule = WaypointRadii(tuple(float(r) for r in radii), finish_line=finish_line)
+        rule.check_path(self._path)
+        return rule
+
     def speeds(self, cruise):
         """The desired speed on the way to each point (m/s): ``cruise`` (the vehicle's
         default) until the first entry of ``speed_schedule``, then each entry's speed

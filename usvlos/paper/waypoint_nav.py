@@ -229,7 +229,7 @@ def observer_effect(t_window=(50.0, 90.0)):
 
 def mission_run(name="lake.waypoints", default_radius=2.0, cruise=2.0, law="VFALOS"):
     """A shipped mission followed leg by leg with its per-item acceptance radii
-    (:class:`usvlos.waypoints.WaypointRadii` from :meth:`usvlos.missions.Mission.radii`) and
+    (:meth:`usvlos.missions.Mission.follow`: a :class:`usvlos.waypoints.WaypointRadii`) and
     the speed its schedule gives on the legs.
 
     The usvlos loop holds one desired speed per run: the legs' speeds (``Mission.speeds``
@@ -241,7 +241,6 @@ def mission_run(name="lake.waypoints", default_radius=2.0, cruise=2.0, law="VFAL
     """
     import usvlos as ul
     from usvlos import missions
-    from usvlos.waypoints import WaypointRadii
 
     m = missions.load(missions.resolve_mission(name))
     legs = m.speeds(cruise)[1:]
@@ -250,7 +249,7 @@ def mission_run(name="lake.waypoints", default_radius=2.0, cruise=2.0, law="VFAL
                          "the loop holds one desired speed per run")
     speed = float(legs[0])
     path = m.path()
-    rule = WaypointRadii(tuple(m.radii(default_radius)), finish_line=True)
+    rule = m.follow(default_radius, finish_line=True)
     g = path.segments[0]
     from usvlos.paths import G0
     res = ul.simulate(ul.vessels.Otter(), path, getattr(ul.guidance, law)(),

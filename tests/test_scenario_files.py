@@ -93,3 +93,72 @@ def test_sine_path_samples_the_whole_length(tmp_path):
 def test_build_law_and_to_radians_directly():
     assert build_law("VFALOS", {"k": 0.5}, base=guidance.VFALOS(delta=3.0)).delta == 3.0
     assert to_radians({"a_deg": [0, 180]}, "t", {"a"}) == {"a": [0.0, math.pi]}
+
+
+WPT = 'duration = 30.0\n[path]\ntype = "waypoints"\npoints = [[0, 0], [60, 0], [60, 40]]\n'
+
+
+def _mission_base():
+    from usvlos.missions import EXAMPLE_DIR
+    f = (EXAMPLE_DIR / "lake.waypoints").as_posix()
+    return f'duration = 30.0\n[path]\ntype = "mission"\nfile = "{f}"\n'
+
+
+def test_scenario_file_follow_and_observer(tmp_path):
+    from usvlos.waypoints import (
+        AcceptanceRadius,
+        AlongTrackSwitch,
+        ClosestPoint,
+        LOSObserver,
+        WaypointRadii,
+    )
+
+    f = tmp_path / "s.toml"
+    cases = [
+        ('[follow]\nrule = "along_track"\nr_switch = 5.0\n', AlongTrackSwitch, dict(r_switch=5.0)),
+        ('[follow]\nrule = "radius"\n', AcceptanceRadius, dict(radius=2.0, finish_line=True)),
+        ('[follow]\nrule = "radius"\nradius = 3\nfinish_line = false\n', AcceptanceRadius,
+         dict(radius=3.0, finish_line=False)),
+        ('[follow]\nrule = "closest_point"\n', ClosestPoint, {}),
+    ]
+    for text, cls, fields in cases:
+        f.write_text(WPT + text + "[observer]\nk_f = 0.3\n")
+        scenario, _ = load_scenario(f)
+        assert isinstance(scenario.follow, cls)
+        assert {k: getattr(scenario.follow, k) for k in fields} == fields
+        assert isinstance(scenario.observer, LOSObserver) and scenario.observer.k_f == 0.3
+    f.write_text(WPT)
+    scenario, _ = load_scenario(f)
+    assert scenario.follow is None and scenario.observer is None
+    # a mission's own radii, one per point of its path (lake.waypoints: 2 m on every item)
+    f.write_text(_mission_base() + '[follow]\nrule = "mission"\ndefault_radius = 4.0\n')
+    scenario, _ = load_scenario(f)
+    assert isinstance(scenario.follow, WaypointRadii) and scenario.follow.finish_line
+    assert scenario.follow.radii == (2.0,) * scenario.path.points.shape[0]
+
+
+@pytest.mark.parametrize("text, match", [
+    (WPT + '[follow]\nrule = "mss"\n', r"\[follow\]: rule='mss' must be one of \['closest_point', "
+     r"'along_track', 'radius', 'mission'\]"),
+    (WPT + '[follow]\nr_switch = 5\n', r"rule=None must be one of"),
+    (WPT + '[follow]\nrule = "along_track"\n', r"\[follow\]: missing key\(s\) \['r_switch'\]"),
+    (WPT + '[follow]\nrule = "along_track"\nr_switch = 50\n',
+     r"r_switch=50.0 m must be smaller than every leg of the path; leg 1 \(waypoint 1 to 2\) is 40 m"),
+    (WPT + '[follow]\nrule = "along_track"\nr_switch = "5"\n', r"r_switch='5' must be a number of m"),
+    (WPT + '[follow]\nrule = "radius"\nradius = 0\n', r"radius=0.0 must be > 0"),
+    (WPT + '[follow]\nrule = "radius"\nr_switch = 2\n', r"unknown key\(s\) \['r_switch'\]"),
+    (WPT + '[follow]\nrule = "radius"\nfinish_line = 1\n', r"finish_line=1 must be true or false"),
+    (WPT + '[follow]\nrule = "mission"\n', r"rule='mission' takes a mission's acceptance radii"),
+    (BASE + '[follow]\nrule = "radius"\n', r"follows a Waypoints path leg by leg"),
+    ("follow = 5\n" + WPT, r"\[follow\] is 5; a table \[follow\] with a rule is expected"),
+    (WPT + "[observer]\n", r"\[observer\]: missing key\(s\) \['k_f'\]"),
+    (WPT + "[observer]\nk_f = -0.3\n", r"k_f=-0.3 must be > 0"),
+    (WPT + "[observer]\nk_f = true\n", r"\[observer\]: k_f=True must be a number"),
+    (WPT + "[observer]\nk_f = 0.3\nK = 1\n", r"\[observer\]: unknown key\(s\) \['K'\]"),
+])
+def test_scenario_file_refuses_bad_follow_and_observer(tmp_path, text, match):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(ValueError, match=match) as e:
+        load_scenario(f)
+    assert str(f) in str(e.value)

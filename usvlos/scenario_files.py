@@ -27,6 +27,13 @@ A scenario file (read with the standard library's ``tomllib``) holds everything 
     y = 5.0
     s = 0.0
 
+    [follow]                  # optional: rule = closest_point | along_track | radius | mission
+    rule = "along_track"      # along_track: r_switch (m); radius: radius (m, 2), finish_line (true);
+    r_switch = 5.0            # mission: default_radius (m, 2), finish_line: the mission's own radii
+
+    [observer]                # optional: MSS's LOS observer, its gain k_f (1/s)
+    k_f = 0.3
+
     [laws.vfalos]             # one table per law, its parameters (angles as *_deg)
     delta = 5.0
 
@@ -60,7 +67,8 @@ from usvlos.scenario import Scenario
 PACKAGE_SCENARIOS = Path(str(resources.files("usvlos") / "data" / "scenarios"))
 
 __all__ = ["load_scenario", "list_scenarios", "scenario_dirs", "resolve_scenario", "PACKAGE_SCENARIOS",
-           "LAW_ANGLES", "ANGLES", "law_fields", "law_angles", "build_law", "to_radians"]
+           "LAW_ANGLES", "ANGLES", "law_fields", "law_angles", "build_law", "to_radians",
+           "FOLLOW_KEYS", "build_follow"]
 
 #: The guidance-law parameters that are angles (rad inside; ``NAME_deg`` in degrees in files
 #: and on the command line): ALOS's and VFALOS's bound ``beta_max`` of the crab-angle
@@ -79,7 +87,12 @@ ANGLES = {"path": frozenset({"start_angle", "heading"}),
 
 _TOP = {"name", "description", "duration", "dt", "speed", "guidance_rate", "seed", "log_rate",
         "stop_at_end", "search_window", "vessel", "path", "current", "disturbance", "noise",
-        "initial", "laws"}
+        "initial", "laws", "follow", "observer"}
+
+#: the rules of a ``[follow]`` table (``usvlos.waypoints``) and the keys each takes
+FOLLOW_KEYS = {"closest_point": frozenset(), "along_track": frozenset({"r_switch"}),
+               "radius": frozenset({"radius", "finish_line"}),
+               "mission": frozenset({"default_radius", "finish_line"})}
 
 
 def scenario_dirs():
@@ -292,6 +305,47 @@ def _path(t, where, base):
                      "hermite, lawnmower, sampled, sine, mission")
 
 
+def build_follow(table, where="[follow]", mission=None):
+    """The waypoint mode's rule of a ``[follow]`` table (see :data:`FOLLOW_KEYS`).
+
+    ``rule = "mission"`` takes the per-item acceptance radii of ``mission``
+    (:meth:`usvlos.missions.Mission.follow`); without a mission it is refused.
+
+    Examples
+    --------
+    >>> build_follow({"rule": "along_track", "r_switch": 5.0})
+    AlongTrackSwitch(r_switch=5.0)
+    >>> build_follow({"rule": "radius", "radius": 3.0, "finish_line": False})
+    AcceptanceRadius(radius=3.0, finish_line=False)
+    >>> build_follow({"rule": "along_track"})
+    Traceback (most recent call last):
+    ...
+    ValueError: [follow]: missing key(s) ['r_switch']
+    """
+    from usvlos.waypoints import AcceptanceRadius, AlongTrackSwitch, ClosestPoint
+
+    t = dict(_table(table, where, "a table [follow] with a rule"))
+    rule = t.pop("rule", None)
+    if rule not in FOLLOW_KEYS:
+        raise ValueError(f"{where}: rule={rule!r} must be one of {list(FOLLOW_KEYS)}")
+    _take(t, where, FOLLOW_KEYS[rule], ("r_switch",) if rule == "along_track" else ())
+    for k in ("r_switch", "radius", "default_radius"):
+        if k in t and (isinstance(t[k], bool) or not isinstance(t[k], (int, float))):
+            raise ValueError(f"{where}: {k}={t[k]!r} must be a number of m")
+    if "finish_line" in t and not isinstance(t["finish_line"], bool):
+        raise ValueError(f"{where}: finish_line={t['finish_line']!r} must be true or false")
+    if rule == "closest_point":
+        return ClosestPoint()
+    if rule == "along_track":
+        return AlongTrackSwitch(float(t["r_switch"]))
+    if rule == "radius":
+        return AcceptanceRadius(float(t.get("radius", 2.0)), t.get("finish_line", True))
+    if mission is None:
+        raise ValueError(f"{where}: rule='mission' takes a mission's acceptance radii; the "
+                         "[path] must be type = \"mission\"")
+    return mission.follow(float(t.get("default_radius", 2.0)), t.get("finish_line", True))
+
+
 def _vessel(t, where):
     t = dict(_table(t, where))
     model = t.pop("model", "otter")
@@ -368,6 +422,20 @@ def load_scenario(name_or_file):
                                  ANGLES["noise"]), f"{where} [noise]",
                       {"position_std", "heading_std", "heading_bias"})
             kw["noise"] = SensorNoise(**n)
+        if "follow" in doc:
+            mission = None
+            ptab = doc["path"]
+            if isinstance(ptab, dict) and ptab.get("type") == "mission":
+                from usvlos import missions
+                mission = missions.load(base / ptab["file"])
+            kw["follow"] = build_follow(doc["follow"], f"{where} [follow]", mission)
+        if "observer" in doc:
+            from usvlos.waypoints import LOSObserver
+            o = _take(dict(_table(doc["observer"], f"{where} [observer]")), f"{where} [observer]",
+                      {"k_f"}, ("k_f",))
+            if isinstance(o["k_f"], bool) or not isinstance(o["k_f"], (int, float)):
+                raise ValueError(f"{where} [observer]: k_f={o['k_f']!r} must be a number, 1/s")
+            kw["observer"] = LOSObserver(float(o["k_f"]))
         if "initial" in doc:
             kw["initial"] = to_radians(_table(doc["initial"], f"{where} [initial]"),
                                        f"{where} [initial]", ANGLES["initial"])

@@ -296,3 +296,36 @@ def test_animation_is_1280_by_720_in_the_palette_with_a_fixed_title_and_legend(t
         rgb = np.array([int(plotting.LAW_COLORS[law][i:i + 2], 16) for i in (1, 3, 5)])
         near = np.abs(last[110:, :1130] - rgb).max(axis=2) <= 16
         assert near.sum() > 100, law
+
+
+def test_follow_and_observer_options(tmp_path, capsys):
+    from usvlos.waypoints import AcceptanceRadius, AlongTrackSwitch, ClosestPoint
+
+    assert cli.follow_arg("along_track:5").r_switch == 5.0
+    r = cli.follow_arg("radius:3")
+    assert isinstance(r, AcceptanceRadius) and r.radius == 3.0 and r.finish_line
+    assert not cli.follow_arg("radius_only:3").finish_line
+    assert isinstance(cli.follow_arg("closest_point"), ClosestPoint)
+    assert isinstance(cli.follow_arg("along_track:2.5"), AlongTrackSwitch)
+    for bad, match in [("mss:5", r"the rule must be one of \['closest_point', 'along_track', "
+                                 r"'radius', 'radius_only', 'mission'\]"),
+                       ("along_track", r"along_track takes a radius, m: along_track:R"),
+                       ("closest_point:3", r"closest_point takes no radius"),
+                       ("radius:x", r"the radius 'x' is not a number"),
+                       ("radius:0", r"--follow 'radius:0': AcceptanceRadius: radius=0.0 must be > 0"),
+                       ("mission", r"^--follow 'mission': mission takes the acceptance radii of a "
+                                   r"--mission$")]:
+        with pytest.raises(cli.CLIError, match=match):
+            cli.follow_arg(bad)
+    # a mission's own radii, the observer, the log's leg column: the run switches legs
+    out = tmp_path / "m.csv"
+    assert cli.main(["simulate", "--mission", "lake", "--follow", "mission:3", "--observer", "0.3",
+                     "--duration", "200", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert df["leg"].iloc[0] == 0 and df["leg"].iloc[-1] >= 1
+    assert df["r_ff"].abs().max() > 0.0                    # the observer's rate feeds the autopilot
+    capsys.readouterr()
+    assert cli.main(["simulate", "uturn", "--follow", "along_track:5", "--duration", "30"]) == 2
+    assert "has fillets (turn_radius=10.0)" in capsys.readouterr().err
+    assert cli.main(["simulate", "uturn", "--observer", "-1", "--duration", "30"]) == 2
+    assert capsys.readouterr().err == "usvlos: error: --observer -1: LOSObserver: k_f=-1.0 must be > 0\n"

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "parse_grid", "parse_set", "parse_seeds"]
+__all__ = ["main", "parse_grid", "parse_set", "parse_seeds", "follow_arg", "FOLLOW_ARGS"]
 
 
 class CLIError(ValueError):
@@ -270,6 +270,7 @@ def _output_folder(text, option):
 
 def _load(args):
     from usvlos.scenario_files import load_scenario
+    mission = None
     if getattr(args, "mission", None):
         if args.scenario:
             raise CLIError("give a SCENARIO or --mission, not both")
@@ -291,12 +292,71 @@ def _load(args):
         scenario, laws = load_scenario(args.scenario)
         if getattr(args, "duration", None) is not None:
             scenario = scenario.replace(duration=args.duration)
+    follow = getattr(args, "follow", None)
+    if follow is not None:
+        scenario = scenario.replace(follow=follow_arg(follow, mission))
+    k_f = getattr(args, "observer", None)
+    if k_f is not None:
+        from usvlos.waypoints import LOSObserver
+        try:
+            scenario = scenario.replace(observer=LOSObserver(k_f))
+        except ValueError as e:
+            raise CLIError(f"--observer {k_f:g}: {e}") from None
     t_start = getattr(args, "t_start", None)
     if t_start is not None and not 0.0 <= t_start < scenario.duration:
         default = " (the default)" if t_start == T_START else ""
         raise CLIError(f"--t-start {t_start:g}{default} must lie in [0, {scenario.duration:g}) "
                        "s, within the run's duration")
     return scenario, laws
+
+
+#: the rules of ``--follow`` and whether each takes a radius (None: optional)
+FOLLOW_ARGS = {"closest_point": False, "along_track": True, "radius": True, "radius_only": True,
+               "mission": None}
+
+
+def follow_arg(text, mission=None):
+    """The rule of ``--follow RULE[:R]`` (:data:`FOLLOW_ARGS`); ``mission`` for ``mission``.
+
+    Examples
+    --------
+    >>> follow_arg("along_track:5")
+    AlongTrackSwitch(r_switch=5.0)
+    >>> follow_arg("radius_only:3")
+    AcceptanceRadius(radius=3.0, finish_line=False)
+    >>> follow_arg("radius")
+    Traceback (most recent call last):
+    ...
+    usvlos.cli.CLIError: --follow 'radius': radius takes a radius, m: radius:R
+    """
+    from usvlos.waypoints import AcceptanceRadius, AlongTrackSwitch, ClosestPoint
+
+    name, sep, value = str(text).partition(":")
+    if name not in FOLLOW_ARGS:
+        raise CLIError(f"--follow {text!r}: the rule must be one of {list(FOLLOW_ARGS)}")
+    takes = FOLLOW_ARGS[name]
+    if takes is True and not sep:
+        raise CLIError(f"--follow {text!r}: {name} takes a radius, m: {name}:R")
+    if takes is False and sep:
+        raise CLIError(f"--follow {text!r}: {name} takes no radius")
+    r = 2.0
+    if sep:
+        try:
+            r = _finite_arg(value)
+        except argparse.ArgumentTypeError as e:
+            raise CLIError(f"--follow {text!r}: the radius {e}") from None
+    if name == "mission" and mission is None:
+        raise CLIError(f"--follow {text!r}: mission takes the acceptance radii of a --mission")
+    try:
+        if name == "closest_point":
+            return ClosestPoint()
+        if name == "along_track":
+            return AlongTrackSwitch(r)
+        if name in ("radius", "radius_only"):
+            return AcceptanceRadius(r, finish_line=name == "radius")
+        return mission.follow(r)
+    except ValueError as e:
+        raise CLIError(f"--follow {text!r}: {e}") from None
 
 
 def _mission_file(text):
@@ -604,6 +664,15 @@ def _scenario_args(sp, mission=False, t_start=True):
         sp.add_argument("--turn-radius", type=_finite_arg, default=None,
                         help="fillet radius at the mission's waypoints, m (default: sharp "
                         "corners)")
+    sp.add_argument("--follow", default=None, metavar="RULE",
+                    help="follow a waypoints path leg by leg: along_track:R (MSS: the next leg "
+                    "R m before the leg's end), radius:R (ArduPilot: within R m or past the "
+                    "finish line), radius_only:R (the circle alone), mission[:R] (the "
+                    "--mission's own acceptance radii, R m where an item leaves it, default 2) "
+                    "or closest_point (default: the scenario's; projection)")
+    sp.add_argument("--observer", type=_finite_arg, default=None, metavar="K_F",
+                    help="MSS's LOS observer between the law and the autopilot, gain K_F > 0, "
+                    "1/s (default: the scenario's; none)")
 
 
 def _gains_arg(sp):

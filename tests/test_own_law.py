@@ -212,23 +212,25 @@ def test_on_disk_cache_serves_a_law_declared_in_a_module(tmp_path):
                 return g.gamma_p - 0.8 * math.atan(g.y_e / p.delta)
     '''))
     script = textwrap.dedent(f'''
-        import sys, time
+        import sys
         sys.path.insert(0, {str(tmp_path)!r})
         import usvlos as ul
         from mylaws import SoftLOS
-        t = time.perf_counter()
         res = ul.simulate(ul.vessels.Kinematic(), ul.paths.Line((0, 0), (100, 0)), SoftLOS(),
                           duration=20.0, initial=dict(y=3.0))
         loop = ul._engine.engine(SoftLOS, ul.vessels.Kinematic)
-        hits = loop.cache_hits()
-        print(f"{{res['y_e'][0, -1]:.12f}} {{hits}} {{time.perf_counter() - t:.3f}}")
+        stats = loop.loop.run_serial.stats
+        print(f"{{res['y_e'][0, -1]:.12f}} {{sum(stats.cache_hits.values())}} "
+              f"{{sum(stats.cache_misses.values())}} {{loop.step.cache_hits}}")
     ''')
     env_run = [sys.executable, "-c", script]
     first = subprocess.run(env_run, capture_output=True, text=True, check=True).stdout.split()
     second = subprocess.run(env_run, capture_output=True, text=True, check=True).stdout.split()
     assert first[0] == second[0]                  # the same numbers
-    assert int(second[1]) >= 1                    # loaded from the cache
-    assert float(second[2]) < 3.0                 # no compilation (about 10 s cold)
+    # the second process compiles nothing: the loop and the law's step come from the cache
+    # (the time it takes is measured by benchmarks/bench_first_run.py, not here)
+    assert int(second[1]) >= 1 and int(second[2]) == 0, second
+    assert int(second[3]) >= 1, second
 
 
 def test_engine_module_layout_is_derived_from_the_declarations():

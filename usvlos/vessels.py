@@ -892,17 +892,9 @@ def vessel_factory(name):
     """
     text = str(name)
     if ":" in text:
-        import importlib
+        from usvlos._names import named_object
 
-        mod, _, qual = text.partition(":")
-        try:
-            obj = importlib.import_module(mod)
-        except ImportError as e:
-            raise ValueError(f"vessel={text!r}: cannot import module {mod!r} ({e})") from None
-        for part in qual.split("."):
-            obj = getattr(obj, part, None)
-            if obj is None:
-                raise ValueError(f"vessel={text!r}: module {mod!r} has no {qual!r}")
+        obj = named_object("vessel", text)
         if isinstance(obj, type):
             check_contract(obj)
         elif not callable(obj):

@@ -660,17 +660,9 @@ def law_class(name):
     """
     text = str(name)
     if ":" in text:
-        import importlib
+        from usvlos._names import named_object
 
-        mod, _, qual = text.partition(":")
-        try:
-            obj = importlib.import_module(mod)
-        except ImportError as e:
-            raise ValueError(f"law={text!r}: cannot import module {mod!r} ({e})") from None
-        for part in qual.split("."):
-            obj = getattr(obj, part, None)
-            if obj is None:
-                raise ValueError(f"law={text!r}: module {mod!r} has no {qual!r}")
+        obj = named_object("law", text)
         if not (isinstance(obj, type) and issubclass(obj, GuidanceLaw)):
             raise ValueError(f"law={text!r} is not a GuidanceLaw class")
         return obj

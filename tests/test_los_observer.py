@@ -68,7 +68,7 @@ def test_replay_refuses_what_it_cannot_replay():
 
 @pytest.fixture(scope="module")
 def otter_case():
-    from usvlos.waypoints import mss_otter_case
+    from usvlos.paper.waypoint_nav import mss_otter_case
     scenario, law = mss_otter_case()
     return {"observer": ul.simulate(scenario, law),
             "none": ul.simulate(scenario.replace(observer=None), law)}

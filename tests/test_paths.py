@@ -672,28 +672,29 @@ def test_two_row_open_path_tie_prefers_the_outgoing_row():
 
 
 def test_window_cost_does_not_grow_with_path_size():
-    # a 200 000-chord sampled spiral; tracking 20 000 positions must not scan all rows: it
-    # costs about what the same tracking costs on a 2 000-chord spiral of the same arc (a full
-    # scan per call would cost 100 times more); the best of three of each, side by side
-    def spiral(n):
-        t = np.linspace(0.0, 40 * np.pi, n + 1)
+    # tracking 20 000 positions on the first 2 turns of a sampled spiral (10 000 chords a
+    # turn) costs about the same whether the spiral has 2 turns or 20 (200 000 chords): the
+    # window does not scan all rows (a full scan per call would cost 10 times more); the best
+    # of three of each, side by side
+    def spiral(turns):
+        t = np.linspace(0.0, 2 * np.pi * turns, 10_000 * turns + 1)
         r = 50.0 + 2.0 * t
         return SampledCurve(np.c_[r * np.cos(t), r * np.sin(t)])
 
-    s_true = np.linspace(1000.0, 3000.0, 20_000)
+    s_true = np.linspace(100.0, 700.0, 20_000)
     best = {}
-    for n in (2_000, 200_000):
-        curve = spiral(n)
+    for turns in (2, 20):
+        curve = spiral(turns)
         x, y, g, _, _ = curve.point_at(s_true)
-        curve.project(x[:10], y[:10], s_prev=1000.0)           # compile
+        curve.project(x[:10], y[:10], s_prev=100.0)            # compile
         times = []
         for _ in range(3):
             t0 = time.perf_counter()
-            p = curve.project(x, y, s_prev=1000.0)
+            p = curve.project(x, y, s_prev=100.0)
             times.append(time.perf_counter() - t0)
         np.testing.assert_allclose(p.s, s_true, atol=1e-6)
-        best[n] = min(times)
-    assert best[200_000] < 10.0 * best[2_000] + 0.05, best
+        best[turns] = min(times)
+    assert best[20] < 3.0 * best[2] + 0.02, best
 
 
 def test_kernels_callable_from_njit():

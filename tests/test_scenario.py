@@ -127,7 +127,8 @@ def test_a_sharp_reversal_without_radius_is_followed_to_the_end():
     (lambda: SensorNoise(heading_std=[0.1, 0.1]), r"heading_std=.* must be a single number"),
     (lambda: run_generators(1.5, 0), r"seed=1.5 must be an integer"),
     (lambda: run_generators(2 ** 63, 0), r"seed=9223372036854775808 must be an integer"),
-    (lambda: run_generators(1, 3), r"stream=3"),
+    (lambda: run_generators(1, -1), r"stream=-1 must be an integer in \[0, 2\*\*32\)"),
+    (lambda: run_generators(1, 1.0), r"stream=1.0 must be an integer"),
 ])
 def test_environment_refuses(make, match):
     with pytest.raises(ValueError, match=match):

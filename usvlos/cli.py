@@ -804,7 +804,7 @@ class _StderrNotes(logging.Handler):
 
 #: options whose value may start with "-" (a negative number or list): "--seeds -1,2"
 _VALUE_OPTIONS = ("--seeds", "--duration", "--t-start", "--turn-radius", "--speedup",
-                  "--fps", "--set", "--grid")
+                  "--fps", "--set", "--grid", "--observer")
 _NEGATIVE = re.compile(r"^-[0-9.]")
 
 

@@ -273,6 +273,9 @@ def _initial_capacity(scenario, n_rows_max):
     return min(n_rows_max, rows)
 
 
+#: an element that declares itself constant in time is sampled at this many times spread
+#: over the run (at every guidance update of a shorter run), to refuse one that varies
+CONSTANCY_PROBES = 4097
 #: s per run-step of the compiled loop in one process on the 2-core reference machine
 #: (the figure sweeps screen their size with too)
 RUN_STEP_SECONDS = 0.3e-6
@@ -297,10 +300,14 @@ def _sample_element(name, element, seeds, times, n, width, stream=None):
     """The table of one environment element on the guidance-time grid ``times``, checked:
     ``(n, len(times), width)`` if the element varies in time, else ``(n, 1, width)``.
 
-    Every element is given the whole grid, whether it varies or not: an element that
-    declares itself constant (``varies_in_time`` False) but whose table changes over the run
-    is refused, so that a time-varying element is never sampled once at t = 0 by mistake.
+    An element that declares itself constant (``varies_in_time`` False) is sampled on
+    :data:`CONSTANCY_PROBES` times spread evenly over the run (the whole grid when it is
+    shorter) and refused if its table changes, so that a time-varying element is never
+    sampled once at t = 0 by mistake; the probe keeps the cost of a constant environment
+    independent of the duration.
     """
+    if not element.varies_in_time and times.size > CONSTANCY_PROBES:
+        times = times[np.unique(np.linspace(0, times.size - 1, CONSTANCY_PROBES).astype(np.int64))]
     if stream is not None and "stream" in inspect.signature(element.sample).parameters:
         table = element.sample(seeds, times, n, stream)
     else:                            # its own stream (a built-in, or a sample(seeds, times, n))
@@ -399,7 +406,10 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             "columns (columns=...), log less often (log_rate=...), keep only the metrics "
             "(log=False), or shorten the duration")
     seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
-    times = np.arange(k_env) * (spg * scenario.dt)
+    # the whole guidance grid when an element varies, else only the constancy probes
+    k_grid = k_env if any(varying) else min(k_env, CONSTANCY_PROBES)
+    times = np.linspace(0.0, (k_env - 1) * spg * scenario.dt, k_grid) if k_grid < k_env else (
+        np.arange(k_env) * (spg * scenario.dt))
     cur, dist, ned, noise = _environment_tables(scenario, current, disturbance, noise_model,
                                                 seeds, times, n)
     X0, S0 = _initial_states(scenario, n)

@@ -51,7 +51,7 @@ from usvlos.paths import G0, LEN, S0, X0, X1, Y0, Y1, Waypoints, _ssa1
 __all__ = ["ClosestPoint", "AlongTrackSwitch", "AcceptanceRadius", "WaypointRadii",
            "LOSObserver", "FOLLOW_PROJECTION", "FOLLOW_ALONG_TRACK", "FOLLOW_RADIUS",
            "replay", "densify",
-           "MSS_OTTER_WAYPOINTS", "mss_otter_case"]
+           "MSS_OTTER_WAYPOINTS"]
 
 #: the loop's follow modes: closest-point projection, MSS's along-track rule, a circle of
 #: acceptance (with or without the finish line)
@@ -478,45 +478,3 @@ def densify(points, multiplier):
             out.append(p[i] * (1.0 - t) + p[i + 1] * t)
         out.append(p[i + 1])
     return np.array(out)
-
-
-def mss_otter_case(vessel=None):
-    """The waypoint case of MSS's ``SIMotter.m`` as a scenario and its law.
-
-    The Otter on the waypoints :data:`MSS_OTTER_WAYPOINTS` with an intermediate waypoint
-    added on every leg (``densify(..., 2)``, as SIMotter does), ALOS with ``Delta_h`` = 10
-    m and ``gamma_h`` = 0.001, MSS's leg switching with ``R_switch`` = 5 m and the LOS
-    observer with ``K_f`` = 0.3, a 0.3 m/s current towards 30 deg, the guidance at MSS's
-    sample time h = 0.05 s, starting at the first waypoint heading to the second. What
-    differs from SIMotter: usvlos' own autopilot and speed control holds 1.5 m/s (SIMotter
-    applies a constant 100 N thrust), ALOS' estimate is bounded at 20 deg, and there is no
-    sensor noise; the run lasts 1200 s and stops at the last waypoint.
-
-    Parameters
-    ----------
-    vessel : Vessel3DOF, optional
-        Default :func:`usvlos.vessels.Otter`.
-
-    Returns
-    -------
-    (Scenario, ALOS)
-
-    Examples
-    --------
-    >>> scenario, law = mss_otter_case()
-    >>> scenario.path.points.shape, scenario.follow, law.delta
-    ((13, 2), AlongTrackSwitch(r_switch=5.0), 10.0)
-    """
-    from usvlos.environment import Current
-    from usvlos.guidance import ALOS
-    from usvlos.scenario import Scenario
-    from usvlos.vessels import Otter
-
-    pts = densify(MSS_OTTER_WAYPOINTS, 2)
-    psi0 = math.atan2(pts[1, 1] - pts[0, 1], pts[1, 0] - pts[0, 0])
-    scenario = Scenario(vessel=Otter() if vessel is None else vessel, path=Waypoints(pts),
-                        duration=1200.0, dt=0.05, guidance_rate=20.0, speed=1.5,
-                        current=Current(speed=0.3, direction=math.radians(30.0)),
-                        initial=dict(x=0.0, y=0.0, psi=psi0),
-                        follow=AlongTrackSwitch(r_switch=5.0), observer=LOSObserver(k_f=0.3))
-    return scenario, ALOS(delta=10.0, gamma=0.001)

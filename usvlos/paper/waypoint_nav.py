@@ -23,9 +23,9 @@ import numpy as np
 
 from usvlos._lazy import pandas as pd
 
-__all__ = ["LAW_NAMES", "lawnmower_legs", "follow_rules", "switching_vs_projection",
-           "corner_overshoot_true", "radius_sweep", "observer_effect", "mission_run",
-           "course_vs_heading"]
+__all__ = ["mss_otter_case", "LAW_NAMES", "lawnmower_legs", "follow_rules",
+           "switching_vs_projection", "corner_overshoot_true", "radius_sweep",
+           "observer_effect", "mission_run", "course_vs_heading"]
 
 #: the laws compared leg by leg (usvlos.guidance class names, default parameters)
 LAW_NAMES = ("ALOS", "ILOS", "VFALOS", "TLOS", "L1")
@@ -195,8 +195,53 @@ def radius_sweep(radii=(0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0), law="VFALOS",
     return pd.DataFrame(rows)
 
 
+def mss_otter_case(vessel=None):
+    """The waypoint case of MSS's ``SIMotter.m`` as a scenario and its law.
+
+    The Otter on the waypoints :data:`usvlos.waypoints.MSS_OTTER_WAYPOINTS` with an
+    intermediate waypoint added on every leg (:func:`usvlos.waypoints.densify` with 2, as
+    SIMotter does), ALOS with ``Delta_h`` = 10 m and ``gamma_h`` = 0.001, MSS's leg
+    switching with ``R_switch`` = 5 m and the LOS observer with ``K_f`` = 0.3, a 0.3 m/s
+    current towards 30 deg, the guidance at MSS's sample time h = 0.05 s, starting at the
+    first waypoint heading to the second. What
+    differs from SIMotter: usvlos' own autopilot and speed control holds 1.5 m/s (SIMotter
+    applies a constant 100 N thrust), ALOS' estimate is bounded at 20 deg, and there is no
+    sensor noise; the run lasts 1200 s and stops at the last waypoint.
+
+    Parameters
+    ----------
+    vessel : Vessel3DOF, optional
+        Default :func:`usvlos.vessels.Otter`.
+
+    Returns
+    -------
+    (Scenario, ALOS)
+
+    Examples
+    --------
+    >>> scenario, law = mss_otter_case()
+    >>> scenario.path.points.shape, scenario.follow, law.delta
+    ((13, 2), AlongTrackSwitch(r_switch=5.0), 10.0)
+    """
+    from usvlos.environment import Current
+    from usvlos.guidance import ALOS
+    from usvlos.paths import Waypoints
+    from usvlos.scenario import Scenario
+    from usvlos.vessels import Otter
+    from usvlos.waypoints import MSS_OTTER_WAYPOINTS, AlongTrackSwitch, LOSObserver, densify
+
+    pts = densify(MSS_OTTER_WAYPOINTS, 2)
+    psi0 = math.atan2(pts[1, 1] - pts[0, 1], pts[1, 0] - pts[0, 0])
+    scenario = Scenario(vessel=Otter() if vessel is None else vessel, path=Waypoints(pts),
+                        duration=1200.0, dt=0.05, guidance_rate=20.0, speed=1.5,
+                        current=Current(speed=0.3, direction=math.radians(30.0)),
+                        initial=dict(x=0.0, y=0.0, psi=psi0),
+                        follow=AlongTrackSwitch(r_switch=5.0), observer=LOSObserver(k_f=0.3))
+    return scenario, ALOS(delta=10.0, gamma=0.001)
+
+
 def observer_effect(t_window=(50.0, 90.0)):
-    """MSS's Otter case (:func:`usvlos.waypoints.mss_otter_case`) with and without the LOS
+    """MSS's Otter case (:func:`mss_otter_case`) with and without the LOS
     observer.
 
     Returns
@@ -210,7 +255,6 @@ def observer_effect(t_window=(50.0, 90.0)):
         ``"on"``/``"off"`` -> Result.
     """
     import usvlos as ul
-    from usvlos.waypoints import mss_otter_case
 
     scenario, law = mss_otter_case()
     rows, results = {}, {}

@@ -40,7 +40,7 @@ Rows are contiguous (``S0[i+1] = S0[i] + LEN[i]``, ``S0[0] = 0``) and
 (laps) and the local position is ``s mod length``.
 
 The compiled kernels that read the table (``_point_at``, ``_project_global``,
-``_project_window``, ``_ssa1``, ...) live in :mod:`usvlos._path_kernels` and are
+``_project_window``, ``_ssa1``, ...) live in ``usvlos._path_kernels`` and are
 re-exported here; this module holds the path classes, which build the tables.  ``ssa`` is a
 plain numpy function that is also callable from njit code (through a numba overload).
 """

@@ -1,6 +1,6 @@
 """The plain-Python reference simulator: the equations of one run, one step at a time.
 
-This is the slow, readable twin of the compiled loop (:mod:`usvlos._loop`): the Otter's
+This is the slow, readable twin of the compiled loop (``usvlos._loop``): the Otter's
 3-DOF model (``docs/theory.md`` section 2: Fossen's surge-sway-yaw equations with relative
 velocities, cross-flow drag summed strip by strip), the closest-point projection onto the
 path's segment rows (lines and arcs), the VFALOS law (paper eqs. 13-15: the vector-field

@@ -327,7 +327,11 @@ def test_follow_and_observer_options(tmp_path, capsys):
     df = pd.read_csv(out)
     assert df["leg"].iloc[0] == 0 and df["leg"].iloc[-1] >= 1
     assert df["r_ff"].abs().max() > 0.0                    # the observer's rate feeds the autopilot
-    capsys.readouterr()
+    said = capsys.readouterr().out.splitlines()
+    assert said[0].startswith("follow: WaypointRadii(radii=(") and said[0].endswith(
+        "; observer: LOSObserver(k_f=0.3)"), said[0]
+    assert cli.main(["simulate", "uturn", "--duration", "5", "--t-start", "0"]) == 0
+    assert not capsys.readouterr().out.startswith("follow:")   # the default says nothing
     assert cli.main(["simulate", "uturn", "--follow", "along_track:5", "--duration", "30"]) == 2
     assert "has fillets (turn_radius=10.0)" in capsys.readouterr().err
     assert cli.main(["simulate", "uturn", "--observer", "-1", "--duration", "30"]) == 2

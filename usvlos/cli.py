@@ -464,6 +464,7 @@ def _cmd_simulate(args):
     law, gains = _law(args.law, laws, overrides, args.gains, scenario.path)
     res = ul.simulate(scenario, law)
     m = res.metrics(t_start=args.t_start)
+    _print_follow(scenario)
     print(_law_line(law, gains))
     print(_metrics_line(m, args.t_start))
     if out is not None:
@@ -487,6 +488,15 @@ def _window(t_start):
 def _law_line(law, gains):
     from usvlos.plotting import law_gains, law_label
     return f"{law_label(law.name)}, {gains}: {law_gains(law)}"
+
+
+def _print_follow(scenario):
+    """Say how the path is followed, when it is not the default projection (``--follow``,
+    ``--observer`` or the scenario file's ``[follow]``/``[observer]``)."""
+    if scenario.follow is not None or scenario.observer is not None:
+        follow = "closest point" if scenario.follow is None else repr(scenario.follow)
+        observer = "none" if scenario.observer is None else repr(scenario.observer)
+        print(f"follow: {follow}; observer: {observer}")
 
 
 def _metrics_line(m, t_start, cols=tuple(_METRIC_UNITS)):
@@ -550,6 +560,7 @@ def _cmd_compare(args):
     names = _law_names(args.laws)
     out = _output_folder(args.out, "--out")
     scenario, laws = _load(args)
+    _print_follow(scenario)
     results = {}
     for name in names:
         law, gains = _law(name, laws, {}, args.gains, scenario.path)
@@ -611,6 +622,7 @@ def _cmd_animate(args):
     scenario, laws = _load(args)
     # the frames of the whole duration (a run that ends early has fewer)
     animation.check_options(args.out, args.fps, args.speedup, duration=scenario.duration)
+    _print_follow(scenario)
     results, gains = {}, {}
     for n in names:
         law, gains[n.upper()] = _law(n, laws, {}, args.gains, scenario.path)

@@ -5,5 +5,5 @@ This subpackage builds on the library (paths, guidance, control, vessels, enviro
 simulate, sweep, metrics, plotting); the library never imports it.
 """
 
-__all__ = ["adaptation", "ardupilot", "claims", "comparison", "families", "figures", "stats", "sweep_figures",
-           "tuning", "waypoint_nav"]
+__all__ = ["adaptation", "ardupilot", "claims", "comparison", "families", "figures",
+           "regime_figures", "regimes", "stats", "sweep_figures", "tuning", "waypoint_nav"]

@@ -296,6 +296,11 @@ def _announce_long(n_runs, nsteps):
                       UserWarning, stacklevel=4)
 
 
+def _probes(k):
+    """The indices of :data:`CONSTANCY_PROBES` guidance updates spread evenly over ``k``."""
+    return np.unique(np.linspace(0, k - 1, CONSTANCY_PROBES).astype(np.int64))
+
+
 def _sample_element(name, element, seeds, times, n, width, stream=None):
     """The table of one environment element on the guidance-time grid ``times``, checked:
     ``(n, len(times), width)`` if the element varies in time, else ``(n, 1, width)``.
@@ -307,7 +312,7 @@ def _sample_element(name, element, seeds, times, n, width, stream=None):
     independent of the duration.
     """
     if not element.varies_in_time and times.size > CONSTANCY_PROBES:
-        times = times[np.unique(np.linspace(0, times.size - 1, CONSTANCY_PROBES).astype(np.int64))]
+        times = times[_probes(times.size)]
     if stream is not None and "stream" in inspect.signature(element.sample).parameters:
         table = element.sample(seeds, times, n, stream)
     else:                            # its own stream (a built-in, or a sample(seeds, times, n))
@@ -407,9 +412,8 @@ def _simulate(scenario, law, columns=None, parallel=None, log=True, t_start=None
             "(log=False), or shorten the duration")
     seeds = np.broadcast_to(np.asarray(scenario.seed, dtype=np.int64), (n,))   # exact integers
     # the whole guidance grid when an element varies, else only the constancy probes
-    k_grid = k_env if any(varying) else min(k_env, CONSTANCY_PROBES)
-    times = np.linspace(0.0, (k_env - 1) * spg * scenario.dt, k_grid) if k_grid < k_env else (
-        np.arange(k_env) * (spg * scenario.dt))
+    grid = np.arange(k_env) if any(varying) or k_env <= CONSTANCY_PROBES else _probes(k_env)
+    times = grid * (spg * scenario.dt)
     cur, dist, ned, noise = _environment_tables(scenario, current, disturbance, noise_model,
                                                 seeds, times, n)
     X0, S0 = _initial_states(scenario, n)

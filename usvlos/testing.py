@@ -71,6 +71,26 @@ class EnvironmentCheckError(AssertionError):
                          + "\n".join(f"- {f}" for f in self.failures))
 
 
+def _refusal_failures(cls, name, bad, accepted=""):
+    """``cls(name=value)`` for each ``(shown, value)`` of ``bad`` must raise a ValueError
+    naming ``name``: one line per value that does not (``accepted`` ends the line of a value
+    that is accepted)."""
+    out = []
+    for shown, value in bad:
+        try:
+            cls(**{name: value})
+        except ValueError as e:
+            if name not in str(e):
+                out.append(f"parameters: {name}={shown} is refused, but the message does not "
+                           f"name {name}: {e}")
+        except Exception as e:                          # noqa: BLE001 (reported)
+            out.append(f"parameters: {name}={shown} raised {type(e).__name__} ({e}), not a "
+                       "ValueError naming the parameter")
+        else:
+            out.append(f"parameters: {name}={shown} is accepted{accepted}")
+    return out
+
+
 def _parameter_failures(cls):
     """Each bounded parameter must refuse a value beyond its bound, NaN and a string."""
     out = []
@@ -89,19 +109,7 @@ def _parameter_failures(cls):
             if hi is not None:
                 bad.append((f"{hi:g} + 1" if not meta.get("high_open") else f"{hi:g}",
                             hi + 1.0 if not meta.get("high_open") else hi))
-        for shown, value in bad:
-            try:
-                cls(**{f.name: value})
-            except ValueError as e:
-                if f.name not in str(e):
-                    out.append(f"parameters: {f.name}={shown} is refused, but the message "
-                               f"does not name {f.name}: {e}")
-            except Exception as e:                      # noqa: BLE001 (reported)
-                out.append(f"parameters: {f.name}={shown} raised {type(e).__name__} ({e}), "
-                           "not a ValueError naming the parameter")
-            else:
-                out.append(f"parameters: {f.name}={shown} is accepted; it is outside what "
-                           "param(...) allows")
+        out += _refusal_failures(cls, f.name, bad, "; it is outside what param(...) allows")
     return out
 
 
@@ -224,18 +232,7 @@ def _vessel_parameter_failures(cls):
         if not f.init or f.default is MISSING or isinstance(f.default, bool) or not isinstance(
                 f.default, (int, float)):
             continue
-        for shown, value in (("nan", math.nan), ("'1'", "1")):
-            try:
-                cls(**{f.name: value})
-            except ValueError as e:
-                if f.name not in str(e):
-                    out.append(f"parameters: {f.name}={shown} is refused, but the message "
-                               f"does not name {f.name}: {e}")
-            except Exception as e:                      # noqa: BLE001 (reported)
-                out.append(f"parameters: {f.name}={shown} raised {type(e).__name__} ({e}), "
-                           "not a ValueError naming the parameter")
-            else:
-                out.append(f"parameters: {f.name}={shown} is accepted")
+        out += _refusal_failures(cls, f.name, (("nan", math.nan), ("'1'", "1")))
     return out
 
 
@@ -381,19 +378,7 @@ def _element_parameter_failures(cls, element):
                    ("'1'", "1")]
         else:
             continue
-        for shown, v in bad:
-            try:
-                cls(**{f.name: v})
-            except ValueError as e:
-                if f.name not in str(e):
-                    out.append(f"parameters: {f.name}={shown} is refused, but the message "
-                               f"does not name {f.name}: {e}")
-            except Exception as e:                      # noqa: BLE001 (reported)
-                out.append(f"parameters: {f.name}={shown} raised {type(e).__name__} ({e}), "
-                           "not a ValueError naming the parameter")
-            else:
-                out.append(f"parameters: {f.name}={shown} is accepted; a parameter must "
-                           "refuse what it cannot mean")
+        out += _refusal_failures(cls, f.name, bad, "; a parameter must refuse what it cannot mean")
     return out
 
 
